@@ -18,8 +18,8 @@ import importlib
 import sys
 from collections.abc import Sequence
 
-from . import __version__
-from .errors import LfdDsError
+from lfd_ds import __version__
+from lfd_ds.errors import LfdDsError
 
 # subcommand -> module, in the order of the data's way through the package
 COMMANDS: dict[str, str] = {

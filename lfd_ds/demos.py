@@ -33,8 +33,8 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
-from ._io import atomic_path
-from .errors import DataError
+from lfd_ds._io import atomic_path
+from lfd_ds.errors import DataError
 
 __all__ = ["Demonstration", "DemoSet", "load_demos", "estimate_velocities", "FORMAT_VERSION"]
 

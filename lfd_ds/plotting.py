@@ -25,7 +25,7 @@ def pyplot(gui: bool = False):
 
 def save_figure(fig, path: str | os.PathLike, dpi: int = 120) -> Path:
     """Save ``fig`` to ``path`` atomically (format from the suffix) and close it."""
-    from ._io import atomic_path
+    from lfd_ds._io import atomic_path
 
     path = Path(path)
     with atomic_path(path) as tmp:

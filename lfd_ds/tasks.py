@@ -39,8 +39,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ._io import data_dir
-from .errors import ConfigError
+from lfd_ds._io import data_dir
+from lfd_ds.errors import ConfigError
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -277,9 +277,9 @@ def _parse(path: Path, data: dict) -> Task:
 
 def _check_reachable(c: _Checker, attractor, lo, hi, orientation) -> None:
     """The attractor and the start box's corners must be reachable by the shipped UR5 model."""
-    from .sim import kinematics as K
-    from .sim.assets.make_urdf import tcp_transform
-    from .sim.ur5 import SEED_Q
+    from lfd_ds.sim import kinematics as K
+    from lfd_ds.sim.assets.make_urdf import tcp_transform
+    from lfd_ds.sim.ur5 import SEED_Q
 
     R = K.quat_to_matrix(orientation)
     tool = tcp_transform()

@@ -19,8 +19,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..ds.certificate import check_stability
-    from ..ds.model_io import load_model
+    from lfd_ds.ds.certificate import check_stability
+    from lfd_ds.ds.model_io import load_model
 
     status = 0
     for path in args.models:

@@ -13,7 +13,7 @@ EXAMPLES = """\
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    from ..evaluation.paper import FIGURES
+    from lfd_ds.evaluation.paper import FIGURES
 
     parser.add_argument("figures", nargs="+", metavar="FIGURE", choices=[*FIGURES, "all"],
                         help=f"which figures: {', '.join(FIGURES)} or all")
@@ -27,8 +27,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from .._io import atomic_path, write_json
-    from ..evaluation.paper import FIGURES, available, load
+    from lfd_ds._io import atomic_path, write_json
+    from lfd_ds.evaluation.paper import FIGURES, available, load
 
     names = list(available()) if "all" in args.figures else list(dict.fromkeys(args.figures))
     modules = {name: load(name) for name in names}  # fail early on a figure missing from this build

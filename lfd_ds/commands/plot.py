@@ -19,10 +19,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..demos import load_demos
-    from ..ds.model_io import load_model
-    from ..ds.plots import plot_field
-    from ..plotting import save_figure
+    from lfd_ds.demos import load_demos
+    from lfd_ds.ds.model_io import load_model
+    from lfd_ds.ds.plots import plot_field
+    from lfd_ds.plotting import save_figure
 
     model = load_model(args.model)
     demos = load_demos(args.demos) if args.demos else None

@@ -34,13 +34,13 @@ def command_line(args: argparse.Namespace) -> str:
 def run(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
-    from .. import __version__
-    from ..demos import DemoSet
-    from ..errors import ConfigError
-    from ..sim import teleop
-    from ..sim.ft_sensor import FTSensorModel
-    from ..sim.ur5 import UR5Sim
-    from ..tasks import FRAME, load_task
+    from lfd_ds import __version__
+    from lfd_ds.demos import DemoSet
+    from lfd_ds.errors import ConfigError
+    from lfd_ds.sim import teleop
+    from lfd_ds.sim.ft_sensor import FTSensorModel
+    from lfd_ds.sim.ur5 import UR5Sim
+    from lfd_ds.tasks import FRAME, load_task
 
     if args.n < 1:
         raise ConfigError(f"--n: expected at least 1 demonstration, found {args.n}")

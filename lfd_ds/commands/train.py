@@ -24,9 +24,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..errors import ConfigError
-    from ..tasks import load_task, load_tasks
-    from ..training import train_task
+    from lfd_ds.errors import ConfigError
+    from lfd_ds.tasks import load_task, load_tasks
+    from lfd_ds.training import train_task
 
     if args.all and args.demos:
         raise ConfigError("--demos: expected together with --task (one file for one task), found with --all")

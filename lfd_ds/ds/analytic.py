@@ -22,7 +22,7 @@ from collections.abc import Sequence
 import numpy as np
 import numpy.typing as npt
 
-from ..errors import ConfigError, DataError, StabilityError
+from lfd_ds.errors import ConfigError, DataError, StabilityError
 
 __all__ = ["LinearDS", "NullDS", "PolarDS"]
 

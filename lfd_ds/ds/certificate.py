@@ -53,8 +53,8 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 import numpy.typing as npt
 
-from ..errors import DataError
-from .gmm_ds import GMMDS
+from lfd_ds.errors import DataError
+from lfd_ds.ds.gmm_ds import GMMDS
 
 __all__ = ["StabilityReport", "CheckResult", "check_stability", "certificate_fingerprint",
            "rollout_to_attractor"]
@@ -174,7 +174,7 @@ def certificate_fingerprint(model, **options) -> str:
     import hashlib
     import json
 
-    from .._io import to_jsonable
+    from lfd_ds._io import to_jsonable
 
     bound = _CHECK_SIGNATURE.bind(model, **options)
     bound.apply_defaults()

@@ -43,7 +43,7 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
-from ..errors import DataError
+from lfd_ds.errors import DataError
 
 __all__ = ["GMMDS", "saturate"]
 

@@ -41,7 +41,7 @@ import warnings
 import numpy as np
 import numpy.typing as npt
 
-from ..errors import DataError, SolverError
+from lfd_ds.errors import DataError, SolverError
 
 __all__ = ["learn_lyapunov_matrix", "lyapunov_violations", "solve_checked"]
 

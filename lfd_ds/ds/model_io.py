@@ -43,9 +43,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .._io import atomic_write_text, to_jsonable
-from ..errors import DataError, ModelFileError, StabilityError
-from .gmm_ds import GMMDS
+from lfd_ds._io import atomic_write_text, to_jsonable
+from lfd_ds.errors import DataError, ModelFileError, StabilityError
+from lfd_ds.ds.gmm_ds import GMMDS
 
 __all__ = ["save_model", "load_model", "export_lasa_yaml", "model_to_dict", "FORMAT_NAME", "FORMAT_VERSION"]
 
@@ -95,7 +95,7 @@ def _dumps(obj, indent: int = 0) -> str:
 
 def model_to_dict(model) -> dict:
     """The file content of a fitted SEDS model (without the hash)."""
-    from .. import __version__
+    from lfd_ds import __version__
 
     ds = model.ds_
     gmm = getattr(model, "gmm_", None)
@@ -132,7 +132,7 @@ def save_model(model, path: str | os.PathLike) -> Path:
     StabilityError
         If the model fails its certificate (nothing is written).
     """
-    from .certificate import certificate_fingerprint, check_stability
+    from lfd_ds.ds.certificate import certificate_fingerprint, check_stability
 
     if getattr(model, "ds_", None) is None:
         raise DataError("save: expected a fitted model (call fit or fit_demos first)")
@@ -199,8 +199,8 @@ def load_model(path: str | os.PathLike, check: bool = True):
         Missing, truncated or malformed file, unknown format or version, hash mismatch, or
         (with ``check``) a failed certificate.
     """
-    from .certificate import check_stability
-    from .seds import SEDS
+    from lfd_ds.ds.certificate import check_stability
+    from lfd_ds.ds.seds import SEDS
 
     where = f"model file {str(path)!r}"
     try:
@@ -308,8 +308,8 @@ def export_lasa_yaml(model, path: str | os.PathLike, name: str | None = None) ->
     DataError
         If some ``b_k`` is not ``-A_k x*``.
     """
-    from .. import __version__
-    from .certificate import check_stability
+    from lfd_ds import __version__
+    from lfd_ds.ds.certificate import check_stability
 
     ds = model if isinstance(model, GMMDS) else model.ds_
     report = check_stability(model)

@@ -66,9 +66,9 @@ import numpy as np
 import numpy.typing as npt
 from sklearn.base import BaseEstimator
 
-from ..errors import ConfigError, DataError, SolverError, StabilityError
-from .gmm_ds import GMMDS
-from .lyapunov import learn_lyapunov_matrix, solve_checked
+from lfd_ds.errors import ConfigError, DataError, SolverError, StabilityError
+from lfd_ds.ds.gmm_ds import GMMDS
+from lfd_ds.ds.lyapunov import learn_lyapunov_matrix, solve_checked
 
 __all__ = ["SEDS", "mixture_features", "fit_mixture", "fit_linear_systems"]
 
@@ -460,7 +460,7 @@ class SEDS(BaseEstimator):
             return self._fit(X, X_dot, attractor, starts, metadata)
 
     def _fit(self, X, X_dot, attractor, starts, metadata) -> SEDS:
-        from .certificate import check_stability
+        from lfd_ds.ds.certificate import check_stability
 
         t_start = time.perf_counter()
         X, X_dot, att = _validate(X, X_dot, attractor)
@@ -543,7 +543,7 @@ class SEDS(BaseEstimator):
         DataError
             If the demonstrations have zero velocities or do not end at a common attractor.
         """
-        from ..demos import DemoSet
+        from lfd_ds.demos import DemoSet
 
         if not isinstance(demos, DemoSet):
             raise DataError(f"demos: expected a DemoSet, found {type(demos).__name__}")
@@ -602,14 +602,14 @@ class SEDS(BaseEstimator):
 
     def save(self, path) -> os.PathLike:
         """Write the model file (JSON, see :mod:`lfd_ds.ds.model_io`); refuses an uncertified model."""
-        from .model_io import save_model
+        from lfd_ds.ds.model_io import save_model
 
         return save_model(self, path)
 
 
 def _trim_start(demo, speed: float):
     """``demo`` without its leading samples slower than ``speed`` (at least 5 samples kept)."""
-    from ..demos import MIN_SAMPLES, Demonstration
+    from lfd_ds.demos import MIN_SAMPLES, Demonstration
 
     moving = np.flatnonzero(np.linalg.norm(demo.velocities, axis=1) > speed)
     first = int(moving[0]) if len(moving) else demo.n_samples

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .._io import atomic_write_text, to_jsonable, write_json
+from lfd_ds._io import atomic_write_text, to_jsonable, write_json
 
 #: Targets of issue 3 (26 shapes, default settings).
 TARGETS: dict[str, dict] = {
@@ -141,7 +141,7 @@ def _provenance(cls) -> dict:
 
 
 def describe_learner(probe, factory) -> dict:
-    from .lasa import LearnerFactory
+    from lfd_ds.evaluation.lasa import LearnerFactory
 
     cls = type(probe)
     params = None
@@ -333,7 +333,7 @@ def to_markdown(result) -> str:
 
 def _plot_field_fn():
     try:
-        from ..ds.plots import plot_field
+        from lfd_ds.ds.plots import plot_field
     except ImportError:
         return None
     return plot_field
@@ -342,7 +342,7 @@ def _plot_field_fn():
 def render_grid(result, path) -> Path:
     """``grid.png``: per shape, train (blue) and test (orange) demonstrations, the DTWD
     rollouts (black, dashed) and streamlines of the learned field (grey)."""
-    from ..plotting import pyplot, save_figure
+    from lfd_ds.plotting import pyplot, save_figure
 
     plt = pyplot()
     names = [r["shape"] for r in result.records]

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from ..errors import DataError
+from lfd_ds.errors import DataError
 
 __all__ = ["StableLinearDS"]
 

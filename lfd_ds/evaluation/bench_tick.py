@@ -47,10 +47,10 @@ def _stats(ns) -> dict:
 def _cases(dim: int):
     import numpy as np
 
-    from ..ds.analytic import LinearDS
-    from ..interaction.admittance import Admittance
-    from ..interaction.controller import MotionComplianceController
-    from ..interaction.detector import GuidanceDetector
+    from lfd_ds.ds.analytic import LinearDS
+    from lfd_ds.interaction.admittance import Admittance
+    from lfd_ds.interaction.controller import MotionComplianceController
+    from lfd_ds.interaction.detector import GuidanceDetector
 
     dt = 1e-3
     A = -2.0 * np.eye(dim) + 0.5 * np.eye(dim, k=1) - 0.5 * np.eye(dim, k=-1)
@@ -125,7 +125,7 @@ def measure(steps: int = 20000, warmup: int = 2000, dim: int = 3, seed: int = 0)
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..errors import ConfigError
+    from lfd_ds.errors import ConfigError
 
     if args.steps < 100 or args.warmup < 0 or args.dim < 1:
         raise ConfigError(f"expected --steps >= 100, --warmup >= 0, --dim >= 1, found {args.steps}, "
@@ -141,7 +141,7 @@ def run(args: argparse.Namespace) -> int:
     verdict = "met" if out["target_met"] else "MISSED"
     print(f"target: controller step median <= {TARGET_US:g} us: {verdict}")
     if args.json:
-        from .._io import write_json
+        from lfd_ds._io import write_json
 
         write_json(args.json, out)
     if args.strict and not out["target_met"]:

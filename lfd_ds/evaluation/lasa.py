@@ -50,9 +50,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import ConfigError, DataError, LfdDsError, require
-from . import metrics as M
-from ._lasa_report import TARGETS, _jsonable, summarize, write_outputs
+from lfd_ds.errors import ConfigError, DataError, LfdDsError, require
+from lfd_ds.evaluation import metrics as M
+from lfd_ds.evaluation._lasa_report import TARGETS, _jsonable, summarize, write_outputs
 
 __all__ = ["SHAPES", "EXCLUDED_SHAPES", "PROTOCOL", "LearnerFactory", "BenchmarkResult",
            "resolve_shapes", "load_shape", "protocol_split", "evaluate_model", "evaluate_shape",
@@ -151,7 +151,7 @@ def load_shape(name: str):
     DataError
         If the files do not hold 7 demonstrations ending at the origin.
     """
-    from ..demos import Demonstration, DemoSet
+    from lfd_ds.demos import Demonstration, DemoSet
 
     (name,) = resolve_shapes([name])
     raw = getattr(_lasa_module().DataSet, name)
@@ -303,8 +303,8 @@ def _certify(model) -> tuple[bool | None, str | None]:
         report = own()
     else:
         try:
-            from ..ds.certificate import check_stability
-            from ..ds.seds import SEDS
+            from lfd_ds.ds.certificate import check_stability
+            from lfd_ds.ds.seds import SEDS
         except ImportError:
             return None, "no certificate available"
         if not isinstance(model, SEDS):

@@ -12,7 +12,7 @@ import argparse
 import ast
 import sys
 
-from ..errors import ConfigError
+from lfd_ds.errors import ConfigError
 
 SMALL_RUN = 6  # up to this many shapes, one process is faster than spawning workers
 
@@ -27,7 +27,7 @@ EXAMPLES = """\
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    from .lasa import default_jobs
+    from lfd_ds.evaluation.lasa import default_jobs
 
     parser.add_argument("--out", required=True, metavar="DIR",
                         help="output folder for results.json, results.md and grid.png")
@@ -50,7 +50,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _jobs(requested: int | None, n_shapes: int) -> int:
-    from .lasa import default_jobs
+    from lfd_ds.evaluation.lasa import default_jobs
 
     if requested is None:
         return 1 if n_shapes <= SMALL_RUN else default_jobs()
@@ -75,7 +75,7 @@ def _parse_params(items) -> dict:
 
 def format_summary(result) -> str:
     """The console summary: aggregates with anchors, per-shape table, targets."""
-    from ._lasa_report import ANCHORS, LABELS, PER_DEMO_METRICS, PER_SHAPE_METRICS, UNITS, fmt, fmt_k, fmt_t
+    from lfd_ds.evaluation._lasa_report import ANCHORS, LABELS, PER_DEMO_METRICS, PER_SHAPE_METRICS, UNITS, fmt, fmt_k, fmt_t
 
     s = result.summary
     L, env = s["learner"], s["environment"]
@@ -141,7 +141,7 @@ def format_summary(result) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    from .lasa import LearnerFactory, resolve_shapes, run_benchmark
+    from lfd_ds.evaluation.lasa import LearnerFactory, resolve_shapes, run_benchmark
 
     shapes = resolve_shapes(args.shapes)
     jobs = _jobs(args.jobs, len(shapes))

@@ -8,8 +8,8 @@ import math
 import numpy as np
 import numpy.typing as npt
 
-from ..errors import ConfigError, DataError
-from ._tank import clamp_norm
+from lfd_ds.errors import ConfigError, DataError
+from lfd_ds.interaction._tank import clamp_norm
 
 __all__ = ["MotionComplianceController", "COMPOSITIONS"]
 

@@ -18,8 +18,8 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from ..errors import ConfigError, DataError
-from . import _tank
+from lfd_ds.errors import ConfigError, DataError
+from lfd_ds.interaction import _tank
 
 __all__ = ["GuidanceDetector", "DetectorTrace"]
 

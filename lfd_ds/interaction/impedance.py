@@ -49,7 +49,7 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
-from ..errors import ConfigError, DataError
+from lfd_ds.errors import ConfigError, DataError
 
 __all__ = ["FixedImpedance", "FixedImpedanceController", "impedance_step"]
 

@@ -25,8 +25,8 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass
 
-from ..errors import ConfigError
-from . import _tank
+from lfd_ds.errors import ConfigError
+from lfd_ds.interaction import _tank
 
 __all__ = [
     "predicted_detection_time",
@@ -256,7 +256,7 @@ class DetectorTuning:
 
     def detector(self, **options):
         """A :class:`~lfd_ds.interaction.detector.GuidanceDetector` with these parameters."""
-        from .detector import GuidanceDetector
+        from lfd_ds.interaction.detector import GuidanceDetector
 
         return GuidanceDetector(**{**self.kwargs(), **options})
 

@@ -7,7 +7,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ..errors import ConfigError
+from lfd_ds.errors import ConfigError
 
 __all__ = ["unit3", "clamp3", "point3"]
 

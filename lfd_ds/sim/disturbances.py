@@ -17,8 +17,8 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
-from ..errors import ConfigError
-from ._vec3 import point3, unit3
+from lfd_ds.errors import ConfigError
+from lfd_ds.sim._vec3 import point3, unit3
 
 __all__ = ["Impact", "Vibration", "DisturbanceSchedule", "ForceMixer"]
 

@@ -20,8 +20,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import ConfigError
-from .kinematics import cross3 as _cross
+from lfd_ds.errors import ConfigError
+from lfd_ds.sim.kinematics import cross3 as _cross
 
 __all__ = [
     "GRAVITY",

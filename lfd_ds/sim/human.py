@@ -59,8 +59,8 @@ from dataclasses import dataclass, fields
 
 import numpy.typing as npt
 
-from ..errors import ConfigError
-from ._vec3 import clamp3, point3, unit3
+from lfd_ds.errors import ConfigError
+from lfd_ds.sim._vec3 import clamp3, point3, unit3
 
 __all__ = [
     "PersonParams",

@@ -33,7 +33,7 @@ from typing import NamedTuple
 import numpy as np
 import numpy.typing as npt
 
-from ..errors import ConfigError
+from lfd_ds.errors import ConfigError
 
 __all__ = [
     "UR5_DH",

@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import numpy.typing as npt
 
-from ..errors import ConfigError, DataError
+from lfd_ds.errors import ConfigError, DataError
 
 __all__ = ["PointRobot", "Rollout", "rollout"]
 

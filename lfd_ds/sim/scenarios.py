@@ -37,10 +37,10 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from ..errors import ConfigError
-from .disturbances import DisturbanceSchedule, Impact, Vibration
-from .ft_sensor import FTSensorModel
-from .human import PersonParams
+from lfd_ds.errors import ConfigError
+from lfd_ds.sim.disturbances import DisturbanceSchedule, Impact, Vibration
+from lfd_ds.sim.ft_sensor import FTSensorModel
+from lfd_ds.sim.human import PersonParams
 
 __all__ = [
     "DisturbanceSpec",

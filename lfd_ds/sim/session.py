@@ -75,11 +75,11 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import ConfigError, DataError
-from .disturbances import ForceMixer
-from .human import STATES, SimulatedPerson
-from .scenarios import Scenario, build_scenario
-from .session_report import TARGETS, compute_metrics
+from lfd_ds.errors import ConfigError, DataError
+from lfd_ds.sim.disturbances import ForceMixer
+from lfd_ds.sim.human import STATES, SimulatedPerson
+from lfd_ds.sim.scenarios import Scenario, build_scenario
+from lfd_ds.sim.session_report import TARGETS, compute_metrics
 
 __all__ = [
     "run_session",
@@ -118,7 +118,7 @@ CONTROLLERS = {
 def fit_models(tasks: Mapping, seed: int = 0) -> dict:
     """Fit and certify a SEDS model per task from the shipped demonstrations, in memory
     (:func:`lfd_ds.training.fit_task`; ``fit`` certifies or raises ``StabilityError``)."""
-    from ..training import fit_task
+    from lfd_ds.training import fit_task
 
     return {name: fit_task(name, seed=seed)[0] for name in tasks}
 
@@ -127,7 +127,7 @@ def _resolve_models(models, tasks: Mapping, seed: int) -> dict:
     if models is None:
         return fit_models(tasks, seed)
     if isinstance(models, (str, Path)):
-        from ..training import ensure_models
+        from lfd_ds.training import ensure_models
 
         return ensure_models(models, tasks, seed)
     if isinstance(models, Mapping):
@@ -145,11 +145,11 @@ def _resolve_models(models, tasks: Mapping, seed: int) -> dict:
 
 def make_controller(kind: str, task, dt: float):
     """The controller ``kind`` (one of :data:`CONTROLLERS`) around ``task`` (an adaptive task or DS)."""
-    from ..interaction.admittance import Admittance
-    from ..interaction.baselines import FixedAdmittance
-    from ..interaction.controller import MotionComplianceController
-    from ..interaction.detector import GuidanceDetector
-    from ..interaction.impedance import FixedImpedance, FixedImpedanceController
+    from lfd_ds.interaction.admittance import Admittance
+    from lfd_ds.interaction.baselines import FixedAdmittance
+    from lfd_ds.interaction.controller import MotionComplianceController
+    from lfd_ds.interaction.detector import GuidanceDetector
+    from lfd_ds.interaction.impedance import FixedImpedance, FixedImpedanceController
 
     limits = {"max_acceleration": ADMITTANCE["max_acceleration"], "max_velocity": ADMITTANCE["max_velocity"]}
     if kind == "proposed":
@@ -307,7 +307,7 @@ class SessionResult:
         """Write the arrays (and the metrics as JSON text) to a ``.npz`` file, atomically."""
         import json
 
-        from .._io import _json_default, atomic_path
+        from lfd_ds._io import _json_default, atomic_path
 
         arrays = {k: getattr(self, k) for k in (
             "t", "x", "x_dot", "joints", "x_dot_desired", "x_dot_task", "x_dot_admittance", "force_sensed",
@@ -323,8 +323,8 @@ class SessionResult:
 def _simulate(sc: Scenario, models: dict, tasks: Mapping, controller: str, *, gui: bool, seed: int,
               adaptation_gain: float | None, wrench_faults: WrenchFaults | None,
               progress: Callable[[float], None] | None) -> SessionResult:
-    from ..interaction.adaptation import DEFAULT_GAIN, TaskAdaptation
-    from .ur5 import UR5Sim
+    from lfd_ds.interaction.adaptation import DEFAULT_GAIN, TaskAdaptation
+    from lfd_ds.sim.ur5 import UR5Sim
 
     order = [n for n in sc.tasks if n in models] + [n for n in models if n not in sc.tasks]
     adaptation = TaskAdaptation({n: models[n] for n in order}, initial=sc.initial_task,
@@ -477,7 +477,7 @@ def run_session(scenario: str | Scenario = "fig13", seed: int = 0, models=None, 
     -------
     SessionResult
     """
-    from ..tasks import load_tasks
+    from lfd_ds.tasks import load_tasks
 
     if controller not in CONTROLLERS:
         raise ConfigError(f"controller: expected one of {sorted(CONTROLLERS)}, found {controller!r}")

@@ -24,8 +24,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .._io import atomic_path, atomic_write_text, write_json
-from ..plotting import pyplot, save_figure
+from lfd_ds._io import atomic_path, atomic_write_text, write_json
+from lfd_ds.plotting import pyplot, save_figure
 
 __all__ = ["compute_metrics", "TARGETS", "plot_session", "plot_path3d", "write_animation", "compare_table",
            "roles", "ROLES", "TASK_COLORS"]
@@ -126,7 +126,7 @@ def plot_session(res, path: str | Path, dpi: int = 110) -> Path:
     ax_h.set_ylim(-0.05, 1.08)
     ax_h.set_ylabel("h")
     if not np.all(np.isnan(res.energy)):
-        from .session import DETECTOR
+        from lfd_ds.sim.session import DETECTOR
 
         ax_e = ax_h.twinx()
         ax_e.plot(t, res.energy, color="k", lw=0.9, label="tank energy E")
@@ -249,8 +249,8 @@ def write_animation(res, path: str | Path, fps: float = 10.0, size: tuple[int, i
         ``gif``, ``mp4`` (path or None), ``frames``, ``render_s`` (PyBullet rendering and overlay),
         ``encode_s``.
     """
-    from ..errors import require
-    from .ur5 import UR5Sim
+    from lfd_ds.errors import require
+    from lfd_ds.sim.ur5 import UR5Sim
 
     require("PIL", "sim")
     from PIL import Image
@@ -373,7 +373,7 @@ def compare_table(results: dict, md_path: str | Path, json_path: str | Path) -> 
     dict
         The table as written to JSON (``rows``: one dict per controller).
     """
-    from .session import CONTROLLERS
+    from lfd_ds.sim.session import CONTROLLERS
 
     rows = []
     for name, res in results.items():
@@ -467,7 +467,7 @@ def compute_metrics(res) -> dict:
       ``real_time_factor_cpu``: the same with the process's CPU time (insensitive to other load on a
       shared machine, for reference; the target uses the wall time).
     """
-    from .session import DETECTOR
+    from lfd_ds.sim.session import DETECTOR
 
     t, dt = res.t, res.dt
     x, v = res.x, res.x_dot

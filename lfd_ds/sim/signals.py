@@ -27,7 +27,7 @@ from collections.abc import Callable
 import numpy as np
 import numpy.typing as npt
 
-from ..errors import ConfigError, DataError
+from lfd_ds.errors import ConfigError, DataError
 
 __all__ = [
     "Signal",

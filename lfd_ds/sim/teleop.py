@@ -24,9 +24,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..demos import Demonstration
-from ..errors import ConfigError
-from ..tasks import Task
+from lfd_ds.demos import Demonstration
+from lfd_ds.errors import ConfigError
+from lfd_ds.tasks import Task
 
 __all__ = [
     "MinimumJerkSpline",

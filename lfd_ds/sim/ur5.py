@@ -41,9 +41,9 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
-from ..errors import ConfigError, DataError, LfdDsError, require
-from . import kinematics as K
-from .ft_sensor import GRAVITY, FTSensorModel, SensorChain, period_wrench
+from lfd_ds.errors import ConfigError, DataError, LfdDsError, require
+from lfd_ds.sim import kinematics as K
+from lfd_ds.sim.ft_sensor import GRAVITY, FTSensorModel, SensorChain, period_wrench
 
 __all__ = ["UR5Sim", "Observation", "HOME_Q", "TOOL_DOWN", "SEED_Q"]
 

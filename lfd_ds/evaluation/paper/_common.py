@@ -104,20 +104,20 @@ def tracking_error(t: np.ndarray, x: np.ndarray, x_clean: np.ndarray,
 
 def clean(obj):
     """Make ``obj`` JSON-safe: numpy scalars to Python, non-finite floats to None, 6 significant digits."""
-    from ..._io import to_jsonable
+    from lfd_ds._io import to_jsonable
 
     return to_jsonable(obj, digits=6)
 
 
 def save(fig, path) -> Path:
     """Write ``fig`` atomically as PNG and close it."""
-    from ...plotting import save_figure
+    from lfd_ds.plotting import save_figure
 
     return save_figure(fig, path, dpi=130)
 
 
 def pyplot():
     """Headless matplotlib."""
-    from ...plotting import pyplot as _pyplot
+    from lfd_ds.plotting import pyplot as _pyplot
 
     return _pyplot()

@@ -16,15 +16,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from ...ds.analytic import LinearDS
-from ...interaction.admittance import Admittance
-from ...interaction.controller import MotionComplianceController
-from ...interaction.detector import GuidanceDetector
-from ...interaction.tuning import predicted_release_time
-from ...sim.point_robot import PointRobot, rollout
-from ...sim.signals import GaussianNoise, ImpulseTrain, PDHuman, Zero, schedule
-from . import FigureResult, merge_params
-from ._common import (
+from lfd_ds.ds.analytic import LinearDS
+from lfd_ds.interaction.admittance import Admittance
+from lfd_ds.interaction.controller import MotionComplianceController
+from lfd_ds.interaction.detector import GuidanceDetector
+from lfd_ds.interaction.tuning import predicted_release_time
+from lfd_ds.sim.point_robot import PointRobot, rollout
+from lfd_ds.sim.signals import GaussianNoise, ImpulseTrain, PDHuman, Zero, schedule
+from lfd_ds.evaluation.paper import FigureResult, merge_params
+from lfd_ds.evaluation.paper._common import (
     FORCE_COLOR,
     HUMAN_COLOR,
     clean,

@@ -59,16 +59,16 @@ import math
 
 import numpy as np
 
-from ...ds.analytic import PolarDS
-from ...interaction.adaptation import TaskAdaptation
-from ...interaction.admittance import Admittance
-from ...interaction.controller import MotionComplianceController
-from ...interaction.detector import GuidanceDetector
-from ...interaction.impedance import FixedImpedance, FixedImpedanceController
-from ...sim.point_robot import PointRobot, Rollout, rollout
-from ...sim.signals import VelocityTrackingHuman
-from . import FigureResult, merge_params
-from ._common import (
+from lfd_ds.ds.analytic import PolarDS
+from lfd_ds.interaction.adaptation import TaskAdaptation
+from lfd_ds.interaction.admittance import Admittance
+from lfd_ds.interaction.controller import MotionComplianceController
+from lfd_ds.interaction.detector import GuidanceDetector
+from lfd_ds.interaction.impedance import FixedImpedance, FixedImpedanceController
+from lfd_ds.sim.point_robot import PointRobot, Rollout, rollout
+from lfd_ds.sim.signals import VelocityTrackingHuman
+from lfd_ds.evaluation.paper import FigureResult, merge_params
+from lfd_ds.evaluation.paper._common import (
     FORCE_COLOR,
     GUIDANCE_COLOR,
     HUMAN_COLOR,
