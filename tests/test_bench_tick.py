@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 
 from lfd_ds import cli
-from lfd_ds.evaluation import bench_tick
+from lfd_ds.commands import bench_tick
 
 
 def test_bench_tick_prints_and_writes_its_figures(tmp_path, capsys):

@@ -8,15 +8,15 @@ import numpy as np
 import pytest
 
 from lfd_ds.errors import ConfigError
-from lfd_ds.sim import kinematics as K
-from lfd_ds.sim.assets import make_urdf
-from lfd_ds.sim.ur5 import HOME_Q, SEED_Q, TOOL_DOWN
+from lfd_ds.robots import kinematics as K
+from lfd_ds.robots.assets import make_urdf
+from lfd_ds.robots.ur5 import HOME_Q, SEED_Q, TOOL_DOWN
 
 TCP = make_urdf.tcp_transform()
 
 
 def _urdf_path():
-    return importlib.resources.files("lfd_ds.sim.assets") / "ur5.urdf"
+    return importlib.resources.files("lfd_ds.robots.assets") / "ur5.urdf"
 
 
 def test_committed_urdf_is_what_the_generator_writes():

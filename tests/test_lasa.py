@@ -56,7 +56,7 @@ def test_cli_bad_set_option(tmp_path, capsys):
 
 
 def test_cli_job_count():
-    from lfd_ds.evaluation.lasa_cli import _jobs
+    from lfd_ds.commands.bench_lasa import _jobs
 
     assert _jobs(None, 2) == 1  # a quick look runs in one process
     assert _jobs(None, 26) == lasa.default_jobs() and _jobs(3, 2) == 3

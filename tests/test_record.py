@@ -41,7 +41,7 @@ def test_metadata(tmp_path, capsys):
 
 
 def _interrupt_at(monkeypatch, index):
-    from lfd_ds.sim import teleop
+    from lfd_ds.actors import teleop
 
     real = teleop.record_demo
 

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from lfd_ds import ConfigError, load_tasks
-from lfd_ds.sim.scenarios import (
+from lfd_ds.experiments.scenarios import (
     SCENARIOS,
     DisturbanceSpec,
     PersonScript,

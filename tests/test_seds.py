@@ -12,7 +12,7 @@ from sklearn.exceptions import NotFittedError
 from test_seds_common import ATTRACTOR_2D, demos_2d, demos_3d, rollout, true_field_2d, true_field_3d
 
 from lfd_ds import SEDS
-from lfd_ds.demos import Demonstration, DemoSet
+from lfd_ds.data.demos import Demonstration, DemoSet
 from lfd_ds.ds import seds as seds_module
 from lfd_ds.ds.certificate import StabilityReport, rollout_to_attractor
 from lfd_ds.ds.gmm_ds import GMMDS

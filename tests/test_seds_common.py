@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from lfd_ds.demos import Demonstration, DemoSet
+from lfd_ds.data.demos import Demonstration, DemoSet
 from lfd_ds.ds.certificate import check_stability
 from lfd_ds.ds.gmm_ds import GMMDS
 

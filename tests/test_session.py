@@ -11,9 +11,9 @@ import pytest
 
 from lfd_ds import load_tasks
 from lfd_ds.cli import main
-from lfd_ds.sim.session import MAX_SPEED, WrenchFaults, compute_metrics, run_session
-from lfd_ds.sim.session_report import compare_table
-from lfd_ds.training import ensure_models
+from lfd_ds.experiments.session import MAX_SPEED, WrenchFaults, compute_metrics, run_session
+from lfd_ds.experiments.session_report import compare_table
+from lfd_ds.experiments.training import ensure_models
 
 pytestmark = pytest.mark.sim
 

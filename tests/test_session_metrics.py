@@ -7,8 +7,8 @@ import copy
 import numpy as np
 import pytest
 
-from lfd_ds.sim.scenarios import build_scenario
-from lfd_ds.sim.session import SessionResult, compute_metrics
+from lfd_ds.experiments.scenarios import build_scenario
+from lfd_ds.experiments.session import SessionResult, compute_metrics
 
 DT = 0.008
 RETREAT = np.array([0.0, -0.28, 0.38])

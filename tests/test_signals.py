@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from lfd_ds import ConfigError, DataError, FixedAdmittance, LinearDS, NullDS, PointRobot, PolarDS
-from lfd_ds.sim.point_robot import rollout
-from lfd_ds.sim.signals import (
+from lfd_ds.robots.point import rollout
+from lfd_ds.actors.signals import (
     Constant,
     GaussianNoise,
     ImpulseTrain,

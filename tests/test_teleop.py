@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from lfd_ds import load_task
-from lfd_ds.sim import kinematics as K
-from lfd_ds.sim.teleop import (
+from lfd_ds.robots import kinematics as K
+from lfd_ds.actors.teleop import (
     MinimumJerkSpline,
     band_limited_noise,
     demo_rng,
@@ -84,8 +84,8 @@ def test_plans_are_seeded_per_demonstration_and_respect_the_task():
 
 @pytest.mark.sim
 def test_a_demonstration_is_what_the_robot_did_and_ends_at_rest_on_the_attractor():
-    from lfd_ds.sim.ft_sensor import FTSensorModel
-    from lfd_ds.sim.ur5 import UR5Sim
+    from lfd_ds.robots.ft_sensor import FTSensorModel
+    from lfd_ds.robots.ur5 import UR5Sim
 
     task = load_task("retreat")
     with UR5Sim(workspace=task.workspace, sensor=FTSensorModel.authors()) as sim:
@@ -112,7 +112,7 @@ def test_a_demonstration_is_what_the_robot_did_and_ends_at_rest_on_the_attractor
 
 @pytest.mark.sim
 def test_demonstration_i_depends_only_on_seed_and_i():
-    from lfd_ds.sim.ur5 import UR5Sim
+    from lfd_ds.robots.ur5 import UR5Sim
 
     task = load_task("reach-right")
     with UR5Sim(workspace=task.workspace) as sim:

@@ -18,9 +18,9 @@ EXAMPLES = """\
 """
 
 BENCHMARKS: dict[str, str] = {
-    "tick": "lfd_ds.evaluation.bench_tick",
-    "sim": "lfd_ds.sim.bench",
-    "lasa": "lfd_ds.evaluation.lasa_cli",
+    "tick": "lfd_ds.commands.bench_tick",
+    "sim": "lfd_ds.commands.bench_sim",
+    "lasa": "lfd_ds.commands.bench_lasa",
 }
 
 

@@ -19,7 +19,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from lfd_ds.demos import load_demos
+    from lfd_ds.data.demos import load_demos
     from lfd_ds.ds.model_io import load_model
     from lfd_ds.ds.plots import plot_field
     from lfd_ds.plotting import save_figure

@@ -35,12 +35,12 @@ def run(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
     from lfd_ds import __version__
-    from lfd_ds.demos import DemoSet
+    from lfd_ds.data.demos import DemoSet
     from lfd_ds.errors import ConfigError
-    from lfd_ds.sim import teleop
-    from lfd_ds.sim.ft_sensor import FTSensorModel
-    from lfd_ds.sim.ur5 import UR5Sim
-    from lfd_ds.tasks import FRAME, load_task
+    from lfd_ds.actors import teleop
+    from lfd_ds.robots.ft_sensor import FTSensorModel
+    from lfd_ds.robots.ur5 import UR5Sim
+    from lfd_ds.data.tasks import FRAME, load_task
 
     if args.n < 1:
         raise ConfigError(f"--n: expected at least 1 demonstration, found {args.n}")
@@ -79,7 +79,7 @@ def run(args: argparse.Namespace) -> int:
         extra={
             "lfd_ds_version": __version__, "seed": args.seed, "n_requested": args.n,
             "n_recorded": len(demos), "interrupted": interrupted, **rates,
-            "robot": "UR5 (CB3) + FT 300-like sensor and handle, lfd_ds/sim/assets/ur5.urdf",
+            "robot": "UR5 (CB3) + FT 300-like sensor and handle, lfd_ds/robots/assets/ur5.urdf",
             "wrench": "external wrench at the TCP in the base frame from the wrist F/T sensor, tool gravity "
                       "and inertia compensated, through the authors' sensor chain (FTSensorModel.authors())",
             "sensor": sensor.__dict__, "task_definition": task.as_dict(), "demonstrations": infos,

@@ -18,7 +18,7 @@ EXAMPLES = """\
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    from lfd_ds.sim.scenarios import SCENARIOS
+    from lfd_ds.experiments.scenarios import SCENARIOS
 
     parser.add_argument("--out", default="session_out", help="output folder (default session_out)")
     parser.add_argument("--seed", type=int, default=0,
@@ -87,13 +87,13 @@ def _print_result(res, video: dict | None) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from lfd_ds._io import data_dir, write_json
-    from lfd_ds.demos import load_demos
+    from lfd_ds.data.demos import load_demos
     from lfd_ds.errors import ConfigError
-    from lfd_ds.sim.scenarios import build_scenario
-    from lfd_ds.sim.session import ADMITTANCE, CONTROLLERS, DETECTOR, run_session
-    from lfd_ds.sim.session_report import compare_table, plot_path3d, plot_session, write_animation
-    from lfd_ds.tasks import load_tasks
-    from lfd_ds.training import ensure_models
+    from lfd_ds.experiments.scenarios import build_scenario
+    from lfd_ds.experiments.session import ADMITTANCE, CONTROLLERS, DETECTOR, run_session
+    from lfd_ds.experiments.session_report import compare_table, plot_path3d, plot_session, write_animation
+    from lfd_ds.data.tasks import load_tasks
+    from lfd_ds.experiments.training import ensure_models
 
     t_start = time.perf_counter()
     if args.seed < 0:

@@ -25,8 +25,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from lfd_ds.errors import ConfigError
-    from lfd_ds.tasks import load_task, load_tasks
-    from lfd_ds.training import train_task
+    from lfd_ds.data.tasks import load_task, load_tasks
+    from lfd_ds.experiments.training import train_task
 
     if args.all and args.demos:
         raise ConfigError("--demos: expected together with --task (one file for one task), found with --all")

@@ -516,7 +516,7 @@ class SEDS(BaseEstimator):
         return self
 
     def fit_demos(self, demos, trim_speed: float | str | None = "auto", rtol: float = 0.05) -> SEDS:
-        """Fit a :class:`~lfd_ds.demos.DemoSet`: checked, shifted to its attractor, start trimmed.
+        """Fit a :class:`~lfd_ds.data.demos.DemoSet`: checked, shifted to its attractor, start trimmed.
 
         Each demonstration is translated to end exactly at the attractor (the set's
         ``attractor`` or the mean end point, after checking that the ends agree), then the
@@ -543,7 +543,7 @@ class SEDS(BaseEstimator):
         DataError
             If the demonstrations have zero velocities or do not end at a common attractor.
         """
-        from lfd_ds.demos import DemoSet
+        from lfd_ds.data.demos import DemoSet
 
         if not isinstance(demos, DemoSet):
             raise DataError(f"demos: expected a DemoSet, found {type(demos).__name__}")
@@ -609,7 +609,7 @@ class SEDS(BaseEstimator):
 
 def _trim_start(demo, speed: float):
     """``demo`` without its leading samples slower than ``speed`` (at least 5 samples kept)."""
-    from lfd_ds.demos import MIN_SAMPLES, Demonstration
+    from lfd_ds.data.demos import MIN_SAMPLES, Demonstration
 
     moving = np.flatnonzero(np.linalg.norm(demo.velocities, axis=1) > speed)
     first = int(moving[0]) if len(moving) else demo.n_samples

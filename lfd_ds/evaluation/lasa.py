@@ -142,7 +142,7 @@ def _lasa_module():
 
 
 def load_shape(name: str):
-    """The 7 demonstrations of one LASA shape as a :class:`~lfd_ds.demos.DemoSet` (mm, mm/s).
+    """The 7 demonstrations of one LASA shape as a :class:`~lfd_ds.data.demos.DemoSet` (mm, mm/s).
 
     Raises
     ------
@@ -151,7 +151,7 @@ def load_shape(name: str):
     DataError
         If the files do not hold 7 demonstrations ending at the origin.
     """
-    from lfd_ds.demos import Demonstration, DemoSet
+    from lfd_ds.data.demos import Demonstration, DemoSet
 
     (name,) = resolve_shapes([name])
     raw = getattr(_lasa_module().DataSet, name)

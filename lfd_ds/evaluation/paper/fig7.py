@@ -21,8 +21,8 @@ from lfd_ds.interaction.admittance import Admittance
 from lfd_ds.interaction.controller import MotionComplianceController
 from lfd_ds.interaction.detector import GuidanceDetector
 from lfd_ds.interaction.tuning import predicted_release_time
-from lfd_ds.sim.point_robot import PointRobot, rollout
-from lfd_ds.sim.signals import GaussianNoise, ImpulseTrain, PDHuman, Zero, schedule
+from lfd_ds.robots.point import PointRobot, rollout
+from lfd_ds.actors.signals import GaussianNoise, ImpulseTrain, PDHuman, Zero, schedule
 from lfd_ds.evaluation.paper import FigureResult, merge_params
 from lfd_ds.evaluation.paper._common import (
     FORCE_COLOR,

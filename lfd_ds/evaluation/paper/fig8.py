@@ -65,8 +65,8 @@ from lfd_ds.interaction.admittance import Admittance
 from lfd_ds.interaction.controller import MotionComplianceController
 from lfd_ds.interaction.detector import GuidanceDetector
 from lfd_ds.interaction.impedance import FixedImpedance, FixedImpedanceController
-from lfd_ds.sim.point_robot import PointRobot, Rollout, rollout
-from lfd_ds.sim.signals import VelocityTrackingHuman
+from lfd_ds.robots.point import PointRobot, Rollout, rollout
+from lfd_ds.actors.signals import VelocityTrackingHuman
 from lfd_ds.evaluation.paper import FigureResult, merge_params
 from lfd_ds.evaluation.paper._common import (
     FORCE_COLOR,

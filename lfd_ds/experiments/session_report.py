@@ -2,7 +2,7 @@
 animation, the comparison table. Every file is written atomically (:mod:`lfd_ds._io`).
 
 * :func:`compute_metrics`: the metrics of issue 5 and the targets, from a
-  :class:`~lfd_ds.sim.session.SessionResult`;
+  :class:`~lfd_ds.experiments.session.SessionResult`;
 * :func:`plot_session`: forces (the F/T force the controller read; the person's force dashed,
   which the controller never sees), h and the tank energy, the beliefs, desired and real
   velocities, with guidance phases shaded green, disturbances red and the robot's role on top,
@@ -86,7 +86,7 @@ def _shade(ax, res) -> None:
 
 
 def plot_session(res, path: str | Path, dpi: int = 110) -> Path:
-    """Write the Fig. 13-like time series of a :class:`~lfd_ds.sim.session.SessionResult`."""
+    """Write the Fig. 13-like time series of a :class:`~lfd_ds.experiments.session.SessionResult`."""
     plt = pyplot()
     t = res.t
     fig, axes = plt.subplots(5, 1, figsize=(12, 11), sharex=True,
@@ -126,7 +126,7 @@ def plot_session(res, path: str | Path, dpi: int = 110) -> Path:
     ax_h.set_ylim(-0.05, 1.08)
     ax_h.set_ylabel("h")
     if not np.all(np.isnan(res.energy)):
-        from lfd_ds.sim.session import DETECTOR
+        from lfd_ds.experiments.session import DETECTOR
 
         ax_e = ax_h.twinx()
         ax_e.plot(t, res.energy, color="k", lw=0.9, label="tank energy E")
@@ -174,7 +174,7 @@ def plot_path3d(res, path: str | Path, demos: dict | None = None, dpi: int = 110
     res : SessionResult
     path : path
     demos : dict, optional
-        task name -> :class:`~lfd_ds.demos.DemoSet`, drawn faintly in the task's colour.
+        task name -> :class:`~lfd_ds.data.demos.DemoSet`, drawn faintly in the task's colour.
     """
     plt = pyplot()
     fig = plt.figure(figsize=(8.5, 7))
@@ -250,7 +250,7 @@ def write_animation(res, path: str | Path, fps: float = 10.0, size: tuple[int, i
         ``encode_s``.
     """
     from lfd_ds.errors import require
-    from lfd_ds.sim.ur5 import UR5Sim
+    from lfd_ds.robots.ur5 import UR5Sim
 
     require("PIL", "sim")
     from PIL import Image
@@ -373,7 +373,7 @@ def compare_table(results: dict, md_path: str | Path, json_path: str | Path) -> 
     dict
         The table as written to JSON (``rows``: one dict per controller).
     """
-    from lfd_ds.sim.session import CONTROLLERS
+    from lfd_ds.experiments.session import CONTROLLERS
 
     rows = []
     for name, res in results.items():
@@ -437,7 +437,7 @@ def _r(v, nd: int = 4):
 
 def compute_metrics(res) -> dict:
     """The session's metrics (all times in s, distances in m, forces in N) of a
-    :class:`~lfd_ds.sim.session.SessionResult`.
+    :class:`~lfd_ds.experiments.session.SessionResult`.
 
     * ``false_detections``: detection episodes (maximal runs of ``h > 0.1``) that start while no
       person guides, i.e. outside every ``[first contact, last let-go + 0.5 s]``; the episode of a
@@ -467,7 +467,7 @@ def compute_metrics(res) -> dict:
       ``real_time_factor_cpu``: the same with the process's CPU time (insensitive to other load on a
       shared machine, for reference; the target uses the wall time).
     """
-    from lfd_ds.sim.session import DETECTOR
+    from lfd_ds.experiments.session import DETECTOR
 
     t, dt = res.t, res.dt
     x, v = res.x, res.x_dot

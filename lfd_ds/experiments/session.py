@@ -1,7 +1,7 @@
 """The proactive-follower session: task adaptation and guidance-gated admittance on the simulated UR5.
 
-:func:`run_session` plays a :class:`~lfd_ds.sim.scenarios.Scenario` (Fig. 13 of Khoramshahi &
-Billard 2020 by default) on :class:`~lfd_ds.sim.ur5.UR5Sim` (1 kHz physics, 125 Hz control) and
+:func:`run_session` plays a :class:`~lfd_ds.experiments.scenarios.Scenario` (Fig. 13 of Khoramshahi &
+Billard 2020 by default) on :class:`~lfd_ds.robots.ur5.UR5Sim` (1 kHz physics, 125 Hz control) and
 returns a :class:`SessionResult`: the recorded trace and the metrics of the issue.
 
 The controller (``controller="proposed"``), per control tick of 8 ms (Sec. 6.3, eq. 12)::
@@ -55,7 +55,7 @@ Real-time factor: simulated time divided by the wall time of the control loop (p
 controller, person, recording), measured with ``time.perf_counter``; rendering happens afterwards
 and is timed apart (``session_report``).
 
-Metric definitions: :func:`~lfd_ds.sim.session_report.compute_metrics` (re-exported here).
+Metric definitions: :func:`~lfd_ds.experiments.session_report.compute_metrics` (re-exported here).
 
 References
 ----------
@@ -76,10 +76,10 @@ from pathlib import Path
 import numpy as np
 
 from lfd_ds.errors import ConfigError, DataError
-from lfd_ds.sim.disturbances import ForceMixer
-from lfd_ds.sim.human import STATES, SimulatedPerson
-from lfd_ds.sim.scenarios import Scenario, build_scenario
-from lfd_ds.sim.session_report import TARGETS, compute_metrics
+from lfd_ds.actors.disturbances import ForceMixer
+from lfd_ds.actors.person import STATES, SimulatedPerson
+from lfd_ds.experiments.scenarios import Scenario, build_scenario
+from lfd_ds.experiments.session_report import TARGETS, compute_metrics
 
 __all__ = [
     "run_session",
@@ -117,8 +117,8 @@ CONTROLLERS = {
 
 def fit_models(tasks: Mapping, seed: int = 0) -> dict:
     """Fit and certify a SEDS model per task from the shipped demonstrations, in memory
-    (:func:`lfd_ds.training.fit_task`; ``fit`` certifies or raises ``StabilityError``)."""
-    from lfd_ds.training import fit_task
+    (:func:`lfd_ds.experiments.training.fit_task`; ``fit`` certifies or raises ``StabilityError``)."""
+    from lfd_ds.experiments.training import fit_task
 
     return {name: fit_task(name, seed=seed)[0] for name in tasks}
 
@@ -127,7 +127,7 @@ def _resolve_models(models, tasks: Mapping, seed: int) -> dict:
     if models is None:
         return fit_models(tasks, seed)
     if isinstance(models, (str, Path)):
-        from lfd_ds.training import ensure_models
+        from lfd_ds.experiments.training import ensure_models
 
         return ensure_models(models, tasks, seed)
     if isinstance(models, Mapping):
@@ -258,7 +258,7 @@ class SessionResult:
     person : ndarray of int, shape (T,)
         Index of the guidance phase whose person is active, -1 if none.
     person_state : ndarray of int, shape (T,)
-        Index into :data:`~lfd_ds.sim.human.STATES` of that person's state (0 if none).
+        Index into :data:`~lfd_ds.actors.person.STATES` of that person's state (0 if none).
     phases : list of dict
         Actual phases: name, kind, task, start, end (s), and for guidance the person's events.
     metrics : dict
@@ -324,7 +324,7 @@ def _simulate(sc: Scenario, models: dict, tasks: Mapping, controller: str, *, gu
               adaptation_gain: float | None, wrench_faults: WrenchFaults | None,
               progress: Callable[[float], None] | None) -> SessionResult:
     from lfd_ds.interaction.adaptation import DEFAULT_GAIN, TaskAdaptation
-    from lfd_ds.sim.ur5 import UR5Sim
+    from lfd_ds.robots.ur5 import UR5Sim
 
     order = [n for n in sc.tasks if n in models] + [n for n in models if n not in sc.tasks]
     adaptation = TaskAdaptation({n: models[n] for n in order}, initial=sc.initial_task,
@@ -452,7 +452,7 @@ def run_session(scenario: str | Scenario = "fig13", seed: int = 0, models=None, 
     Parameters
     ----------
     scenario : str or Scenario
-        ``"fig13"`` (default), ``"short"``, or a :class:`~lfd_ds.sim.scenarios.Scenario`.
+        ``"fig13"`` (default), ``"short"``, or a :class:`~lfd_ds.experiments.scenarios.Scenario`.
     seed : int
         Draws the scenario's variations (when given by name) and the sensor noise.
     models : None, folder, or mapping task -> DS
@@ -465,7 +465,7 @@ def run_session(scenario: str | Scenario = "fig13", seed: int = 0, models=None, 
     reference : bool
         Also run the scenario without disturbances (same seed) for the deviation metric.
     tasks : mapping, optional
-        name -> :class:`~lfd_ds.tasks.Task`; default :func:`~lfd_ds.tasks.load_tasks`.
+        name -> :class:`~lfd_ds.data.tasks.Task`; default :func:`~lfd_ds.data.tasks.load_tasks`.
     adaptation_gain : float, optional
         Continuous-time gain of the task adaptation (s/m^2); default 40.
     wrench_faults : WrenchFaults, optional
@@ -477,7 +477,7 @@ def run_session(scenario: str | Scenario = "fig13", seed: int = 0, models=None, 
     -------
     SessionResult
     """
-    from lfd_ds.tasks import load_tasks
+    from lfd_ds.data.tasks import load_tasks
 
     if controller not in CONTROLLERS:
         raise ConfigError(f"controller: expected one of {sorted(CONTROLLERS)}, found {controller!r}")

@@ -133,7 +133,7 @@ def rollout(controller, robot: PointRobot, force: Callable, duration: float, *,
     """Run ``controller`` on ``robot`` for ``duration`` seconds under an external force.
 
     At tick k (time ``k dt``): read ``x`` and ``x_r'`` from the robot, evaluate
-    ``F = force(t, x, x_r')`` (a :class:`~lfd_ds.sim.signals.Signal` or any callable), call
+    ``F = force(t, x, x_r')`` (a :class:`~lfd_ds.actors.signals.Signal` or any callable), call
     ``controller.step(x, F, x_r')`` and send the command to the robot.
 
     Parameters

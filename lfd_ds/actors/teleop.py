@@ -24,9 +24,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from lfd_ds.demos import Demonstration
+from lfd_ds.data.demos import Demonstration
 from lfd_ds.errors import ConfigError
-from lfd_ds.tasks import Task
+from lfd_ds.data.tasks import Task
 
 __all__ = [
     "MinimumJerkSpline",
@@ -282,7 +282,7 @@ def drive(sim, task: Task, plan: TeleopPlan, on_tick=None) -> Demonstration:
     task : Task
     plan : TeleopPlan
     on_tick : callable, optional
-        Called with each :class:`~lfd_ds.sim.ur5.Observation` (e.g. to draw a GUI marker).
+        Called with each :class:`~lfd_ds.robots.ur5.Observation` (e.g. to draw a GUI marker).
 
     Returns
     -------

@@ -3,9 +3,9 @@
 :class:`Impact` (a half-sine pulse with an optional rebound, a bump of an object against the
 tool), :class:`Vibration` (a sinusoid per axis with smooth fades, a machine or a tool running
 nearby) and :class:`DisturbanceSchedule` (their sum, fast to evaluate at 1 kHz). Sensor noise and
-bias are part of the F/T sensor model (:class:`~lfd_ds.sim.ft_sensor.FTSensorModel`).
+bias are part of the F/T sensor model (:class:`~lfd_ds.robots.ft_sensor.FTSensorModel`).
 
-They act on the simulated UR5 only through :meth:`~lfd_ds.sim.ur5.UR5Sim.apply_external_force`
+They act on the simulated UR5 only through :meth:`~lfd_ds.robots.ur5.UR5Sim.apply_external_force`
 (a callable evaluated every physics step, so a 10 ms impact is simulated exactly); the controller
 feels them through the wrist F/T sensor and nothing else.
 """
@@ -18,7 +18,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 from lfd_ds.errors import ConfigError
-from lfd_ds.sim._vec3 import point3, unit3
+from lfd_ds._vec3 import point3, unit3
 
 __all__ = ["Impact", "Vibration", "DisturbanceSchedule", "ForceMixer"]
 
@@ -222,7 +222,7 @@ class DisturbanceSchedule:
 class ForceMixer:
     """The external force on the TCP: the hand (held over a control period) plus disturbances.
 
-    Pass it to :meth:`~lfd_ds.sim.ur5.UR5Sim.apply_external_force`; it is evaluated every physics
+    Pass it to :meth:`~lfd_ds.robots.ur5.UR5Sim.apply_external_force`; it is evaluated every physics
     step. :meth:`take_mean_disturbance` returns the mean disturbance force since the last call
     (the period's average, for the record).
 

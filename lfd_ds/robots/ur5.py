@@ -17,7 +17,7 @@ wrist): every control tick the commanded linear TCP velocity goes through
 6. PyBullet ``VELOCITY_CONTROL`` with the UR5's joint torque limits, held for the control period.
 
 ``obs.wrench`` is the external wrench at the TCP estimated from the F/T joint reading (see
-:mod:`lfd_ds.sim.ft_sensor`), averaged over the control period, tool gravity and inertia
+:mod:`lfd_ds.robots.ft_sensor`), averaged over the control period, tool gravity and inertia
 compensated, optionally with noise, bias, dead-zone and low-pass. The controller of a session
 reads this, never the force a simulated person applies.
 
@@ -42,8 +42,8 @@ import numpy as np
 import numpy.typing as npt
 
 from lfd_ds.errors import ConfigError, DataError, LfdDsError, require
-from lfd_ds.sim import kinematics as K
-from lfd_ds.sim.ft_sensor import GRAVITY, FTSensorModel, SensorChain, period_wrench
+from lfd_ds.robots import kinematics as K
+from lfd_ds.robots.ft_sensor import GRAVITY, FTSensorModel, SensorChain, period_wrench
 
 __all__ = ["UR5Sim", "Observation", "HOME_Q", "TOOL_DOWN", "SEED_Q"]
 
@@ -260,7 +260,7 @@ class UR5Sim:
             p.resetDebugVisualizerCamera(1.4, 25, -20, [0.0, -0.3, 0.25], physicsClientId=cid)
         flags = p.URDF_USE_INERTIA_FROM_FILE
         if urdf is None:
-            ref = importlib.resources.files("lfd_ds.sim.assets") / "ur5.urdf"
+            ref = importlib.resources.files("lfd_ds.robots.assets") / "ur5.urdf"
             with importlib.resources.as_file(ref) as path:
                 self._rid = p.loadURDF(str(path), useFixedBase=True, flags=flags, physicsClientId=cid)
         else:

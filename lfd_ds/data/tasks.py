@@ -15,7 +15,7 @@ base frame (``"ur5_base"``: UR's *Base* frame, z up; the person works on the -y 
     low = [-0.35, -0.60, 0.10]
     high = [0.35, -0.22, 0.42]
 
-    [teleop]                     # the scripted operator (lfd_ds.sim.teleop); defaults shown
+    [teleop]                     # the scripted operator (lfd_ds.actors.teleop); defaults shown
     peak_speed = [0.15, 0.30]    # m/s
     via_points = [0, 2]          # how many
     via_fraction = [0.25, 0.75]  # where along the way
@@ -277,9 +277,9 @@ def _parse(path: Path, data: dict) -> Task:
 
 def _check_reachable(c: _Checker, attractor, lo, hi, orientation) -> None:
     """The attractor and the start box's corners must be reachable by the shipped UR5 model."""
-    from lfd_ds.sim import kinematics as K
-    from lfd_ds.sim.assets.make_urdf import tcp_transform
-    from lfd_ds.sim.ur5 import SEED_Q
+    from lfd_ds.robots import kinematics as K
+    from lfd_ds.robots.assets.make_urdf import tcp_transform
+    from lfd_ds.robots.ur5 import SEED_Q
 
     R = K.quat_to_matrix(orientation)
     tool = tcp_transform()

@@ -1,7 +1,7 @@
 """The simulated person of a UR5 session.
 
 A person guides the tool toward what it wants. It acts on the
-simulated UR5 only through :meth:`~lfd_ds.sim.ur5.UR5Sim.apply_external_force` (a callable evaluated
+simulated UR5 only through :meth:`~lfd_ds.robots.ur5.UR5Sim.apply_external_force` (a callable evaluated
 every physics step, so a 10 ms impact is simulated exactly): the robot's controller feels them
 through the wrist F/T sensor and nothing else. The person's intent never reaches the controller.
 
@@ -43,7 +43,7 @@ A closed-loop model of a hand guiding a tool, with a state machine::
 
 The person perceives the true robot state (as a person sees and feels it), at the control rate.
 
-The disturbances (impacts, vibration) live in :mod:`lfd_ds.sim.disturbances`.
+The disturbances (impacts, vibration) live in :mod:`lfd_ds.actors.disturbances`.
 
 References
 ----------
@@ -60,7 +60,7 @@ from dataclasses import dataclass, fields
 import numpy.typing as npt
 
 from lfd_ds.errors import ConfigError
-from lfd_ds.sim._vec3 import clamp3, point3, unit3
+from lfd_ds._vec3 import clamp3, point3, unit3
 
 __all__ = [
     "PersonParams",

@@ -1,6 +1,6 @@
 """Session scenarios as data: phases, the person's scripts, disturbances and the sensor, seeded.
 
-A :class:`Scenario` is what :func:`lfd_ds.sim.session.run_session` plays on the simulated UR5:
+A :class:`Scenario` is what :func:`lfd_ds.experiments.session.run_session` plays on the simulated UR5:
 
 * ``phases``: alternating *autonomous* phases (the robot runs its task alone: the paper's stiff
   leader, and after a guidance the proactive follower finishing the task) and *guidance* phases
@@ -10,7 +10,7 @@ A :class:`Scenario` is what :func:`lfd_ds.sim.session.run_session` plays on the 
   the next guidance starts (or the end);
 * ``disturbances``: impacts and vibrations (:class:`DisturbanceSpec`) at fixed times, placed where
   the robot works alone;
-* ``sensor``: the wrist F/T chain (:class:`~lfd_ds.sim.ft_sensor.FTSensorModel`), which carries the
+* ``sensor``: the wrist F/T chain (:class:`~lfd_ds.robots.ft_sensor.FTSensorModel`), which carries the
   sensor noise and bias.
 
 Two scenarios ship (:func:`build_scenario`):
@@ -38,9 +38,9 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from lfd_ds.errors import ConfigError
-from lfd_ds.sim.disturbances import DisturbanceSchedule, Impact, Vibration
-from lfd_ds.sim.ft_sensor import FTSensorModel
-from lfd_ds.sim.human import PersonParams
+from lfd_ds.actors.disturbances import DisturbanceSchedule, Impact, Vibration
+from lfd_ds.robots.ft_sensor import FTSensorModel
+from lfd_ds.actors.person import PersonParams
 
 __all__ = [
     "DisturbanceSpec",
@@ -98,8 +98,8 @@ class DisturbanceSpec:
         self.build()  # validates
 
     def build(self) -> Impact | Vibration:
-        """The force generator (an :class:`~lfd_ds.sim.disturbances.Impact` or a
-        :class:`~lfd_ds.sim.disturbances.Vibration`)."""
+        """The force generator (an :class:`~lfd_ds.actors.disturbances.Impact` or a
+        :class:`~lfd_ds.actors.disturbances.Vibration`)."""
         if self.kind == "impact":
             return Impact(self.start, self.duration, self.amplitude, self.direction, rebound=self.rebound)
         d = np.asarray(self.direction, dtype=float)

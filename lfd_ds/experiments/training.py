@@ -53,7 +53,7 @@ def fit_task(name: str, demos_path: str | os.PathLike | None = None, seed: int =
     StabilityError
         If the learned DS fails its certificate (nothing is returned).
     """
-    from lfd_ds.demos import load_demos
+    from lfd_ds.data.demos import load_demos
     from lfd_ds.ds.seds import SEDS
     from lfd_ds.errors import DataError
 

@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from lfd_ds.errors import ConfigError
-from lfd_ds.sim.kinematics import cross3 as _cross
+from lfd_ds.robots.kinematics import cross3 as _cross
 
 __all__ = [
     "GRAVITY",

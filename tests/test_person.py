@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from lfd_ds import ConfigError
-from lfd_ds.sim.disturbances import DisturbanceSchedule, ForceMixer, Impact, Vibration
-from lfd_ds.sim.human import PersonParams, SimulatedPerson
+from lfd_ds.actors.disturbances import DisturbanceSchedule, ForceMixer, Impact, Vibration
+from lfd_ds.actors.person import PersonParams, SimulatedPerson
 
 DT = 0.008
 GOAL = np.array([0.2, 0.0, 0.0])
