@@ -2,9 +2,10 @@
 
 The data flows through the package in this order::
 
-    tasks (tasks.py) -> scripted teleop (sim/teleop.py) -> demonstrations (demos.py)
-      -> learning (ds/seds.py) -> certified models (ds/certificate.py, ds/model_io.py)
-      -> interaction controller (interaction/) -> simulated robot (sim/ur5.py) -> report
+    tasks (data/tasks.py) -> scripted teleop (actors/teleop.py) -> demonstrations (data/demos.py)
+      -> learning (ds/seds.py) -> certified models (ds/certificate.py, ds/files.py)
+      -> interaction controller (interaction/) -> robot (robots/ur5.py, pushed on by actors/)
+      -> experiment (experiments/session.py) -> report (experiments/report/)
 
 Notation
 --------
@@ -61,11 +62,12 @@ from __future__ import annotations
 
 import importlib
 
-__version__ = "0.1.0"
+from lfd_ds._version import __version__
 
-# name -> module that defines it. Each block belongs to one part of the package.
+# name -> module that defines it, grouped by layer in the order of the data's way
+# (CONTRIBUTING.md: foundation < data < ds < interaction < robots < actors < experiments < evaluation).
 _EXPORTS: dict[str, str] = {
-    # -- errors ---------------------------------------------------------------------------
+    # -- foundation: errors ---------------------------------------------------------------
     "LfdDsError": "lfd_ds.errors",
     "DataError": "lfd_ds.errors",
     "ConfigError": "lfd_ds.errors",
@@ -73,61 +75,73 @@ _EXPORTS: dict[str, str] = {
     "StabilityError": "lfd_ds.errors",
     "ModelFileError": "lfd_ds.errors",
     "MissingExtraError": "lfd_ds.errors",
-    # -- demonstrations -------------------------------------------------------------------
+    # -- data: tasks and demonstrations ---------------------------------------------------
+    "Task": "lfd_ds.data.tasks",
+    "load_task": "lfd_ds.data.tasks",
+    "load_tasks": "lfd_ds.data.tasks",
     "Demonstration": "lfd_ds.data.demos",
     "DemoSet": "lfd_ds.data.demos",
     "load_demos": "lfd_ds.data.demos",
-    # -- analytic dynamical systems (issue 2) ---------------------------------------------
+    # -- ds: dynamical systems, learning, certified model files ----------------------------
+    "DynamicalSystem": "lfd_ds.ds.base",
     "LinearDS": "lfd_ds.ds.analytic",
     "NullDS": "lfd_ds.ds.analytic",
     "PolarDS": "lfd_ds.ds.analytic",
-    # -- interaction core (issue 2) -------------------------------------------------------
+    "GMMDS": "lfd_ds.ds.gmm_ds",
+    "SEDS": "lfd_ds.ds.seds",
+    "check_stability": "lfd_ds.ds.certificate",
+    "StabilityReport": "lfd_ds.ds.certificate",
+    "save_model": "lfd_ds.ds.files",
+    "plot_field": "lfd_ds.ds.plots",
+    "load_model": "lfd_ds.ds.files",
+    "export_lasa_yaml": "lfd_ds.ds.lasa_yaml",
+    # -- interaction: detection, admittance, adaptation, controllers -----------------------
     "GuidanceDetector": "lfd_ds.interaction.detector",
     "DetectorTrace": "lfd_ds.interaction.detector",
     "predicted_detection_time": "lfd_ds.interaction.tuning",
     "predicted_release_time": "lfd_ds.interaction.tuning",
+    "step_detection_time": "lfd_ds.interaction.tuning",
     "tune_detector": "lfd_ds.interaction.tuning",
+    "DetectorTuning": "lfd_ds.interaction.tuning",
     "Admittance": "lfd_ds.interaction.admittance",
+    "TaskAdaptation": "lfd_ds.interaction.adaptation",
     "MotionComplianceController": "lfd_ds.interaction.controller",
+    "FixedImpedance": "lfd_ds.interaction.impedance",
+    "FixedImpedanceController": "lfd_ds.interaction.impedance",
     "LowPassFilter": "lfd_ds.interaction.baselines",
     "FixedAdmittance": "lfd_ds.interaction.baselines",
+    # -- robots: the Robot protocol, the point robot, the simulated UR5 --------------------
+    "Robot": "lfd_ds.robots.base",
+    "SimulatedRobot": "lfd_ds.robots.base",
+    "Observation": "lfd_ds.robots.base",
+    "RobotStatus": "lfd_ds.robots.base",
+    "check_robot": "lfd_ds.robots.check",
     "PointRobot": "lfd_ds.robots.point",
-    "step_detection_time": "lfd_ds.interaction.tuning",
-    "DetectorTuning": "lfd_ds.interaction.tuning",
-    "rollout": "lfd_ds.robots.point",
-    "Rollout": "lfd_ds.robots.point",
+    "UR5Sim": "lfd_ds.robots.ur5",
+    "FTSensorModel": "lfd_ds.robots.ft_sensor",
+    "WrenchFaults": "lfd_ds.robots.faults",
+    "check_reachable": "lfd_ds.robots.reach",
+    # -- actors: what pushes on a robot -----------------------------------------------------
+    "ForceSource": "lfd_ds.actors.base",
     "GaussianNoise": "lfd_ds.actors.signals",
     "ImpulseTrain": "lfd_ds.actors.signals",
     "Constant": "lfd_ds.actors.signals",
     "PDHuman": "lfd_ds.actors.signals",
     "VelocityTrackingHuman": "lfd_ds.actors.signals",
     "schedule": "lfd_ds.actors.signals",
-    # -- learning (issue 3) ---------------------------------------------------------------
-    "SEDS": "lfd_ds.ds.seds",
-    "check_stability": "lfd_ds.ds.certificate",
-    "StabilityReport": "lfd_ds.ds.certificate",
-    "load_model": "lfd_ds.ds.model_io",
-    "export_lasa_yaml": "lfd_ds.ds.model_io",
-    # -- simulated UR5, tasks, teleop (issue 4) -------------------------------------------
-    "UR5Sim": "lfd_ds.robots.ur5",
-    "Observation": "lfd_ds.robots.ur5",
-    "FTSensorModel": "lfd_ds.robots.ft_sensor",
-    "Task": "lfd_ds.data.tasks",
-    "load_task": "lfd_ds.data.tasks",
-    "load_tasks": "lfd_ds.data.tasks",
-    # -- proactive-follower session (issue 5) ---------------------------------------------
-    "TaskAdaptation": "lfd_ds.interaction.adaptation",
-    "FixedImpedance": "lfd_ds.interaction.impedance",
-    "FixedImpedanceController": "lfd_ds.interaction.impedance",
-    "run_session": "lfd_ds.experiments.session",
-    "SessionResult": "lfd_ds.experiments.session",
-    "WrenchFaults": "lfd_ds.experiments.session",
-    "Scenario": "lfd_ds.experiments.scenarios",
-    "build_scenario": "lfd_ds.experiments.scenarios",
     "SimulatedPerson": "lfd_ds.actors.person",
     "PersonParams": "lfd_ds.actors.person",
     "Impact": "lfd_ds.actors.disturbances",
     "Vibration": "lfd_ds.actors.disturbances",
+    # -- experiments: rollouts, scenarios, the session and its report ----------------------
+    "rollout": "lfd_ds.experiments.rollout",
+    "Rollout": "lfd_ds.experiments.rollout",
+    "Scenario": "lfd_ds.experiments.scenarios",
+    "build_scenario": "lfd_ds.experiments.scenarios",
+    "ControllerConfig": "lfd_ds.experiments.controllers",
+    "run_session": "lfd_ds.experiments.session",
+    "SessionResult": "lfd_ds.experiments.result",
+    "SessionMetrics": "lfd_ds.experiments.report.metrics",
 }
 
 __all__ = sorted(_EXPORTS) + ["__version__"]

@@ -9,10 +9,13 @@ from __future__ import annotations
 
 import contextlib
 import json
+import math
 import os
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
+
+import numpy as np
 
 __all__ = [
     "atomic_path",
@@ -95,9 +98,6 @@ def to_jsonable(obj, digits: int | None = None, max_items: int | None = None, _d
         description, and nesting deeper than 5 levels by a ``repr`` (for metadata of unknown
         size, such as an estimator's parameters).
     """
-    import math
-
-    import numpy as np
 
     def rec(v):
         return to_jsonable(v, digits, max_items, _depth + 1)
@@ -130,8 +130,6 @@ def to_jsonable(obj, digits: int | None = None, max_items: int | None = None, _d
 
 
 def _json_default(obj):
-    import numpy as np
-
     if isinstance(obj, np.ndarray):
         return obj.tolist()
     if isinstance(obj, np.generic):

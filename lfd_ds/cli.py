@@ -18,7 +18,7 @@ import importlib
 import sys
 from collections.abc import Sequence
 
-from lfd_ds import __version__
+from lfd_ds._version import __version__
 from lfd_ds.errors import LfdDsError
 
 # subcommand -> module, in the order of the data's way through the package

@@ -7,6 +7,8 @@ what was expected and what was found.
 
 from __future__ import annotations
 
+import importlib
+
 __all__ = [
     "LfdDsError",
     "DataError",
@@ -79,7 +81,6 @@ def require(module: str, extra: str):
     extra : str
         The pip extra that provides it, e.g. ``"sim"``.
     """
-    import importlib
 
     try:
         return importlib.import_module(module)

@@ -9,6 +9,8 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
+from lfd_ds._io import atomic_path
+
 __all__ = ["pyplot", "save_figure"]
 
 
@@ -25,7 +27,6 @@ def pyplot(gui: bool = False):
 
 def save_figure(fig, path: str | os.PathLike, dpi: int = 120) -> Path:
     """Save ``fig`` to ``path`` atomically (format from the suffix) and close it."""
-    from lfd_ds._io import atomic_path
 
     path = Path(path)
     with atomic_path(path) as tmp:

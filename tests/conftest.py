@@ -7,6 +7,13 @@ import os
 
 import matplotlib
 import pytest
+from hypothesis import settings
+
+# "ci" (set by .ci/run): derandomised, so a run on a clean machine is reproducible; "dev": random
+# exploration (the default), which finds new counter-examples over time.
+settings.register_profile("ci", derandomize=True, deadline=None, print_blob=True)
+settings.register_profile("dev", deadline=None)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "dev"))
 
 matplotlib.use("Agg", force=True)
 os.environ.setdefault("MPLBACKEND", "Agg")

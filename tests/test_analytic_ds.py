@@ -8,6 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from lfd_ds import ConfigError, DataError, LinearDS, NullDS, PolarDS, StabilityError
+from lfd_ds.ds import GMMDS, SEDS, DynamicalSystem, SupportsAtPoint
 
 A44 = [[-1.5, 1.5], [-2.4, -6.0]]
 
@@ -113,3 +114,11 @@ def test_polar_center_shift_and_spiral_sink():
         PolarDS(radial_gain=0.0)
     with pytest.raises(DataError):
         ds.at_point([1.0])
+
+
+def test_every_ds_follows_the_protocols():
+    field = GMMDS([1.0], [[0.0, 0.0]], [np.eye(2)], [-np.eye(2)], attractor=np.zeros(2), P=np.eye(2))
+    for ds in (LinearDS(A44), NullDS(3), PolarDS(), field):
+        assert isinstance(ds, DynamicalSystem) and isinstance(ds, SupportsAtPoint), ds
+    assert not isinstance(SEDS(), DynamicalSystem)       # unfitted: no dim, no attractor yet
+    assert not isinstance(np.zeros(2), DynamicalSystem)

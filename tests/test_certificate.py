@@ -6,12 +6,12 @@ import json
 
 import numpy as np
 import pytest
-from test_seds_common import true_field_2d
 
 from lfd_ds import SEDS, check_stability
 from lfd_ds.ds.certificate import rollout_to_attractor
 from lfd_ds.ds.gmm_ds import GMMDS
 from lfd_ds.errors import DataError
+from lfd_ds.testing import true_field_2d
 
 
 def _field(A, b=None, P=None, **kw):

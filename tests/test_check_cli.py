@@ -6,10 +6,10 @@ import json
 
 import numpy as np
 import pytest
-from test_seds_common import demos_2d
 
 from lfd_ds import SEDS, cli
 from lfd_ds.ds.model_io import content_hash
+from lfd_ds.testing import demos_2d
 
 
 @pytest.fixture(scope="module")

@@ -8,6 +8,7 @@ import math
 import numpy as np
 import pytest
 
+from lfd_ds import cli
 from lfd_ds._io import write_json
 from lfd_ds.errors import ConfigError
 from lfd_ds.evaluation.paper import fig8
@@ -134,9 +135,45 @@ def test_switch_time_matches_the_time_series(result):
 
 def test_cli_writes_png_and_json(tmp_path):
     pytest.importorskip("lfd_ds.commands.paper", reason="the 'paper' subcommand is not in this build")
-    from lfd_ds import cli
 
     assert cli.main(["paper", "fig8", "--out", str(tmp_path)]) == 0
     assert (tmp_path / "fig8.png").exists()
     doc = json.loads((tmp_path / "fig8.json").read_text())
     assert doc["numbers"]["claims"]["D40_2N_does_not_switch"] is True
+
+
+def _eq12_checks(result):
+    """The desired velocity of eq. 12 while the detector passes force (h > 0.1):
+    ``x_d = x_t + x_a`` with the *full* adapted task velocity, which after the switch is f1(x)
+    (the robot is a proactive follower). Under eq. 1 the task term would be ``(1 - h) x_t``."""
+    a = result.arrays
+    t, h = a["t"][:-1], a["h"][:-1]
+    x, xt, xa = a["x"][:-1], a["task_velocity"][:-1], a["admittance_velocity"][:-1]
+    xd = a["x_dot"][1:]                          # perfect tracking: the next measured velocity is x_d
+    compliant = h > 0.1
+    assert compliant.sum() > 50
+    np.testing.assert_allclose(xd[compliant], xt[compliant] + xa[compliant], rtol=0, atol=1e-12)
+    # the task term is large where h is: eq. 1 would have removed h x_t of it
+    assert np.linalg.norm(h[compliant, None] * xt[compliant], axis=1).max() > 0.05
+    f1, _ = fig8._tasks(result.params)
+    b_f1 = a["beliefs"][:-1, 1]
+    proactive = compliant & (b_f1 > 0.999) & (t > result.numbers["proposed"]["switch_time_s"])
+    assert proactive.sum() > 10
+    np.testing.assert_allclose(xt[proactive], f1(x[proactive]), rtol=0, atol=1e-12)
+    return True
+
+
+def test_while_h_is_up_the_task_velocity_is_added_in_full_as_in_eq_12(result):
+    assert _eq12_checks(result)
+
+
+def test_the_eq_12_check_fails_for_the_scaled_composition_of_eq_1(monkeypatch):
+    """The check above can fail: the same run with eq. 1 (x_d = (1 - h) x_t + x_a) breaks it."""
+    original = fig8.MotionComplianceController
+
+    def scaled(*args, **kwargs):
+        return original(*args, **{**kwargs, "composition": "scaled"})
+
+    monkeypatch.setattr(fig8, "MotionComplianceController", scaled)
+    with pytest.raises(AssertionError):
+        _eq12_checks(fig8.run())

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from lfd_ds.errors import ConfigError
+from lfd_ds.robots.assets.make_urdf import generate
 from lfd_ds.robots.ft_sensor import (
     GRAVITY,
     FTSensorModel,
@@ -18,6 +19,7 @@ from lfd_ds.robots.ft_sensor import (
     period_wrench,
 )
 from lfd_ds.robots.kinematics import quat_to_matrix
+from lfd_ds.robots.ur5 import UR5Sim
 
 
 def _random_rotation(rng):
@@ -108,8 +110,6 @@ def test_deadzone_acts_in_the_sensor_frame():
 def test_pybullet_reading_is_parent_on_child_in_com_frame_about_com(tmp_path):
     """On a model whose sensor joint, tool inertial frame and TCP are all rotated and offset,
     the compensation recovers a hand force only under that convention."""
-    from lfd_ds.robots.assets.make_urdf import generate
-    from lfd_ds.robots.ur5 import UR5Sim
 
     urdf = tmp_path / "ur5_skew.urdf"
     urdf.write_text(generate(skew=True))

@@ -7,10 +7,10 @@ import pickle
 import numpy as np
 import pytest
 from scipy.stats import multivariate_normal
-from test_seds_common import true_field_2d, true_field_3d
 
 from lfd_ds.ds.gmm_ds import GMMDS
 from lfd_ds.errors import DataError
+from lfd_ds.testing import true_field_2d, true_field_3d
 
 
 def _reference(field: GMMDS, X: np.ndarray) -> np.ndarray:

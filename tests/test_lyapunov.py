@@ -5,12 +5,12 @@ from __future__ import annotations
 import cvxpy as cp
 import numpy as np
 import pytest
-from test_seds_common import rollout
 
 from lfd_ds import SEDS
 from lfd_ds.ds.gmm_ds import GMMDS
 from lfd_ds.ds.lyapunov import learn_lyapunov_matrix, lyapunov_violations, solve_checked
 from lfd_ds.errors import DataError, SolverError
+from lfd_ds.testing import rollout_demo
 
 # Hurwitz (eigenvalues -1, -1) but A + A^T = [[-2, 4], [4, -2]] is indefinite: trajectories
 # move away from x* in the Euclidean sense before they converge.
@@ -20,7 +20,7 @@ A_SHEAR = np.array([[-1.0, 4.0], [0.0, -1.0]])
 def _shear_data():
     field = GMMDS([1.0], [[0.0, 0.0]], [np.eye(2)], [A_SHEAR], attractor=np.zeros(2))
     starts = np.array([[0.0, 1.0], [0.5, 1.0], [-1.0, 0.6], [1.0, -0.8], [0.0, -1.0]])
-    demos = [rollout(field, s, 0.01, 8.0) for s in starts]
+    demos = [rollout_demo(field, s, 0.01, 8.0) for s in starts]
     return np.concatenate([d.positions for d in demos]), np.concatenate([d.velocities for d in demos])
 
 

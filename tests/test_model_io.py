@@ -7,12 +7,12 @@ import json
 import numpy as np
 import pytest
 from scipy.stats import multivariate_normal
-from test_seds_common import ATTRACTOR_2D, demos_2d, demos_3d
 
-from lfd_ds import SEDS, export_lasa_yaml, load_model
+from lfd_ds.ds import SEDS, export_lasa_yaml, load_model, save_model
 from lfd_ds.ds.gmm_ds import GMMDS
 from lfd_ds.ds.model_io import FORMAT_VERSION, content_hash
-from lfd_ds.errors import ModelFileError, StabilityError
+from lfd_ds.errors import DataError, ModelFileError, StabilityError
+from lfd_ds.testing import ATTRACTOR_2D, demos_2d, demos_3d
 
 
 @pytest.fixture(scope="module")
@@ -206,3 +206,40 @@ def test_save_reuses_a_current_certificate_and_rechecks_a_changed_model(model_2d
     model.ds_ = GMMDS(ds.priors, ds.means, ds.covariances, 1.01 * ds.A, attractor=ds.attractor, P=ds.P)
     model.save(tmp_path / "c.json")
     assert len(calls) == n + 1
+
+
+# -- the model's state and the policy of lfd_ds.ds.files ----------------------------------------
+
+
+def test_state_round_trip_without_a_file(model_2d):
+    state = model_2d.to_state()
+    assert json.loads(json.dumps(state)) == state                 # plain JSON types
+    again = SEDS.from_state(state)
+    assert again.to_state() == state and not hasattr(again, "stability_report_")
+    X = np.random.default_rng(3).normal(size=(50, 2))
+    np.testing.assert_array_equal(again(X), model_2d(X))
+
+
+def test_from_state_names_the_bad_field(model_2d):
+    with pytest.raises(DataError, match="expected a field 'ds'"):
+        SEDS.from_state({})
+    with pytest.raises(DataError, match="ds is missing"):
+        SEDS.from_state({"ds": {}})
+    state = model_2d.to_state()
+    state["feature_mixture"] = {"weights": [1.0]}
+    with pytest.raises(DataError, match="KeyError"):
+        SEDS.from_state(state)
+    with pytest.raises(DataError, match="to_state: expected a fitted model"):
+        SEDS().to_state()
+
+
+def test_save_model_dispatches_on_the_model_type(model_2d, tmp_path):
+    path = save_model(model_2d, tmp_path / "m.json")
+    np.testing.assert_array_equal(load_model(path).A_, model_2d.A_)
+    with pytest.raises(DataError, match="expected a model of type SEDS, found GMMDS"):
+        save_model(model_2d.ds_, tmp_path / "x.json")
+    content = json.loads(path.read_text())
+    content["model_type"] = "LPVDS"
+    _rewrite(path, content, fix_hash=True)
+    with pytest.raises(ModelFileError, match="expected model_type 'SEDS', found 'LPVDS'"):
+        load_model(path)

@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from test_seds_common import demos_2d, demos_3d
 
 from lfd_ds import SEDS, cli
 from lfd_ds.ds.plots import plot_field
 from lfd_ds.errors import DataError
 from lfd_ds.plotting import pyplot
+from lfd_ds.testing import demos_2d, demos_3d
 
 PNG = b"\x89PNG\r\n\x1a\n"
 
@@ -47,7 +47,7 @@ def test_plot_command_refuses_a_bad_model_file(tmp_path, capsys):
 
 
 def test_plot_field_draws_into_given_axes(files):
-    from lfd_ds import load_model
+    from lfd_ds.ds import load_model
 
     plt = pyplot()
     m2, m3 = load_model(files / "m2.json"), load_model(files / "m3.json")

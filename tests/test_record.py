@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from lfd_ds import load_demos
+from lfd_ds.actors import teleop
 from lfd_ds.cli import main
 
 pytestmark = pytest.mark.sim
@@ -41,8 +42,6 @@ def test_metadata(tmp_path, capsys):
 
 
 def _interrupt_at(monkeypatch, index):
-    from lfd_ds.actors import teleop
-
     real = teleop.record_demo
 
     def fake(sim, task, seed, i, on_tick=None):

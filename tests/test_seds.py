@@ -9,20 +9,36 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from sklearn.base import clone
 from sklearn.exceptions import NotFittedError
-from test_seds_common import ATTRACTOR_2D, demos_2d, demos_3d, rollout, true_field_2d, true_field_3d
 
 from lfd_ds import SEDS
 from lfd_ds.data.demos import Demonstration, DemoSet
-from lfd_ds.ds import seds as seds_module
-from lfd_ds.ds.certificate import StabilityReport, rollout_to_attractor
+from lfd_ds.ds import linear_systems
+from lfd_ds.ds.certificate import StabilityReport, check_stability, rollout_to_attractor
 from lfd_ds.ds.gmm_ds import GMMDS
 from lfd_ds.errors import ConfigError, DataError, SolverError, StabilityError
+from lfd_ds.testing import ATTRACTOR_2D, demos_2d, demos_3d, rollout_demo, true_field_2d, true_field_3d
 
 
 @pytest.fixture(scope="module")
 def fitted_2d():
     demos = demos_2d()
     return SEDS().fit_demos(demos), demos
+
+
+# -- the synthetic ground truth (lfd_ds.testing) -------------------------------------------------
+
+
+def test_true_fields_are_certified():
+    for field in (true_field_2d(), true_field_3d()):
+        report = check_stability(field)
+        assert report.certified, report.summary()
+
+
+def test_demonstrations_end_at_the_attractor():
+    for demos, att in ((demos_2d(), ATTRACTOR_2D), (demos_3d(n=3), true_field_3d().attractor)):
+        ends = demos.end_points()
+        extent = np.ptp(np.concatenate([d.positions for d in demos]), axis=0).max()
+        assert np.max(np.linalg.norm(ends - att, axis=1)) < 0.02 * extent
 
 
 # -- recovery -------------------------------------------------------------------------------------
@@ -33,7 +49,7 @@ def test_recovers_a_known_stable_linear_system():
     att = np.array([1.0, 2.0])
     field = GMMDS([1.0], [att], [np.eye(2)], [A], attractor=att, P=np.eye(2))
     starts = att + np.array([[3.0, 0.0], [0.0, 3.0], [-2.0, 2.0], [2.0, -3.0]])
-    demos = [rollout(field, s, 0.01, 4.0) for s in starts]
+    demos = [rollout_demo(field, s, 0.01, 4.0) for s in starts]
     X = np.concatenate([d.positions for d in demos])
     V = np.concatenate([d.velocities for d in demos])
     model = SEDS(n_components=1).fit(X, V, attractor=att)
@@ -47,14 +63,15 @@ def test_recovers_a_known_mixture_field_on_held_out_starts(fitted_2d):
     model, demos = fitted_2d
     truth = true_field_2d()
     rng = np.random.default_rng(11)
-    held_out = [rollout(truth, s, 0.02, 6.0) for s in np.array([-2.5, 1.5]) + 0.3 * rng.normal(size=(4, 2))]
+    starts = np.array([-2.5, 1.5]) + 0.3 * rng.normal(size=(4, 2))
+    held_out = [rollout_demo(truth, s, 0.02, 6.0) for s in starts]
     X = np.concatenate([d.positions for d in held_out])
     err = np.linalg.norm(model(X) - truth(X), axis=1)
     speed = np.linalg.norm(truth(X), axis=1)
     assert np.mean(err) < 0.05 * np.mean(speed), (np.mean(err), np.mean(speed))
     # and reproduces the motion: rollouts end at the attractor, close to the true ones
     for d in held_out[:2]:
-        sim = rollout(model, d.positions[0], 0.02, 6.0)
+        sim = rollout_demo(model, d.positions[0], 0.02, 6.0)
         gap = np.linalg.norm(sim.positions - d.positions, axis=1)
         assert gap.max() < 0.1 * np.ptp(d.positions, axis=0).max()
         assert np.linalg.norm(sim.positions[-1] - ATTRACTOR_2D) < 0.02
@@ -126,7 +143,7 @@ def test_max_speed_is_applied_and_certified():
 
 def test_same_seed_same_model():
     X, V = demos_2d(n=5, noise=0.05).stacked()
-    seds_module._linear_systems_program.cache_clear()   # a freshly compiled program ...
+    linear_systems._linear_systems_program.cache_clear()   # a freshly compiled program ...
     a = SEDS(random_state=3, max_gmm_samples=500).fit(X, V, attractor=ATTRACTOR_2D)
     b = SEDS(random_state=3, max_gmm_samples=500).fit(X, V, attractor=ATTRACTOR_2D)  # ... and a reused one
     for name in ("A_", "b_", "P_", "means_", "covariances_", "priors_"):
@@ -271,11 +288,11 @@ def test_a_failed_certificate_raises_and_leaves_the_estimator_unfitted(monkeypat
 
 
 def test_compiled_program_is_reused():
-    seds_module._linear_systems_program.cache_clear()
+    linear_systems._linear_systems_program.cache_clear()
     X, V = demos_2d(n=3).stacked()
     SEDS(n_components=2).fit(X, V, attractor=ATTRACTOR_2D)
     SEDS(n_components=2, random_state=1).fit(X, V, attractor=ATTRACTOR_2D)
-    info = seds_module._linear_systems_program.cache_info()
+    info = linear_systems._linear_systems_program.cache_info()
     assert info.misses == 1 and info.hits == 1
 
 

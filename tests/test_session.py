@@ -11,9 +11,12 @@ import pytest
 
 from lfd_ds import load_tasks
 from lfd_ds.cli import main
-from lfd_ds.experiments.session import MAX_SPEED, WrenchFaults, compute_metrics, run_session
-from lfd_ds.experiments.session_report import compare_table
+from lfd_ds.experiments.controllers import MAX_SPEED
+from lfd_ds.experiments.report.metrics import compute_metrics
+from lfd_ds.experiments.report.tables import compare_table
+from lfd_ds.experiments.session import run_session
 from lfd_ds.experiments.training import ensure_models
+from lfd_ds.robots.faults import WrenchFaults
 
 pytestmark = pytest.mark.sim
 
@@ -43,15 +46,15 @@ def _command_ok(res):
 def test_short_session_meets_the_issue_targets(short_runs, seed):
     res = short_runs[seed]
     m = res.metrics
-    assert m["false_detections"] == 0
-    assert m["max_deviation_under_disturbance_m"] is not None
-    assert m["max_deviation_under_disturbance_m"] <= 0.005
-    assert len(m["detection_latency_s"]) == 1
-    assert all(lat is not None and lat <= 1.0 for lat in m["detection_latency_s"])
-    assert m["recognized_at_release"] == ["reach-left"]
-    assert m["recognition_time_s"][0] is not None and m["recognition_time_s"][0] <= 3.0
-    assert all(e is not None and e <= 0.01 for e in m["final_error_m"])
-    assert len(m["final_error_m"]) == 2
+    assert m.false_detections == 0
+    assert m.max_deviation_under_disturbance_m is not None
+    assert m.max_deviation_under_disturbance_m <= 0.005
+    assert len(m.detection_latency_s) == 1
+    assert all(lat is not None and lat <= 1.0 for lat in m.detection_latency_s)
+    assert m.recognized_at_release == ["reach-left"]
+    assert m.recognition_time_s[0] is not None and m.recognition_time_s[0] <= 3.0
+    assert all(e is not None and e <= 0.01 for e in m.final_error_m)
+    assert len(m.final_error_m) == 2
     _command_ok(res)
 
 
@@ -68,10 +71,16 @@ def test_the_robot_is_a_stiff_leader_under_disturbances_and_follows_the_person(s
     for d in res.scenario.disturbances:
         hit |= (res.t >= d.start) & (res.t < d.end + 0.02)
     assert np.abs(res.force_sensed[hit]).max() > 15.0
-    # ... and the person's push does too: the F/T reading of the next tick is the applied force
+    # ... and the person's push does too: the F/T reading of the next tick is the applied force,
+    # compared where a force is applied (over every tick, a reading with its sign flipped would
+    # pass too, since most ticks carry almost no force)
     applied = res.force_human[:-1] + res.force_disturbance[:-1]
-    err = np.linalg.norm(res.force_sensed[1:] - applied, axis=1)
+    loaded = np.linalg.norm(applied, axis=1) > 3.0
+    assert loaded.sum() > 100
+    err = np.linalg.norm(res.force_sensed[1:][loaded] - applied[loaded], axis=1)
     assert np.median(err) < 1.5                                  # sensor noise 0.5 N and bias only
+    flipped = np.linalg.norm(-res.force_sensed[1:][loaded] - applied[loaded], axis=1)
+    assert np.median(flipped) > 3.0                              # the check tells a flipped sign apart
     # during the guidance the robot becomes compliant and moves with the person
     g = (res.t >= guide["start"]) & (res.t < guide["end"])
     assert res.h[g].max() > 0.9
@@ -94,12 +103,12 @@ def test_controller_under_sensor_faults_stays_finite_and_within_limits(trained):
     _command_ok(res)
     assert not np.all(np.isfinite(res.force_sensed))             # NaN did reach the controller's input
     assert np.abs(np.nan_to_num(res.force_sensed)).max() > 300.0  # and out-of-range spikes
-    assert res.metrics["controller_faults"]["force"] > 10
+    assert res.metrics.controller_faults["force"] > 10
     assert np.all(np.isfinite(res.h)) and res.h.min() >= 0.0 and res.h.max() <= 1.0
     before = res.t < res.phases[1]["start"]
     assert res.h[before].max() < 0.1                             # faults alone do not make it compliant
-    assert res.metrics["false_detections"] == 0
-    assert res.metrics["recognized_at_release"] == ["reach-left"]  # the guidance still works
+    assert res.metrics.false_detections == 0
+    assert res.metrics.recognized_at_release == ["reach-left"]  # the guidance still works
 
 
 def test_without_a_force_reading_the_person_cannot_guide(trained):
@@ -107,8 +116,8 @@ def test_without_a_force_reading_the_person_cannot_guide(trained):
                       wrench_faults=WrenchFaults(nan_rate=1.0, spike_rate=0.0, dropout_rate=0.0))
     _command_ok(res)
     assert np.all(res.h == 0.0)
-    assert res.metrics["recognized"] == []                        # the intent never reaches the controller
-    assert res.metrics["detection_latency_s"] == [None]
+    assert res.metrics.recognized == []                        # the intent never reaches the controller
+    assert res.metrics.detection_latency_s == [None]
 
 
 def test_comparison_shows_the_trade_off(trained, short_runs, tmp_path):
@@ -117,7 +126,7 @@ def test_comparison_shows_the_trade_off(trained, short_runs, tmp_path):
         results[name] = run_session("short", seed=0, models=trained.models, tasks=trained.tasks,
                                     controller=name, reference=False)
         _command_ok(results[name])
-        assert results[name].metrics["false_detections"] is None
+        assert results[name].metrics.false_detections is None
     table = compare_table(results, tmp_path / "compare.md", tmp_path / "compare.json")
     rows = {r["controller"]: r for r in table["rows"]}
     assert set(rows) == set(results)
@@ -126,11 +135,11 @@ def test_comparison_shows_the_trade_off(trained, short_runs, tmp_path):
     assert all(f"| {name} |" in md for name in results)
     # stiff without detection: the person works much harder (or does not get the task across)
     high = results["admittance-high"].metrics
-    assert (high["human_impulse_total_Ns"] > 2 * results["proposed"].metrics["human_impulse_total_Ns"]
-            or high["recognized_at_release"] != ["reach-left"])
+    assert (high.human_impulse_total_Ns > 2 * results["proposed"].metrics.human_impulse_total_Ns
+            or high.recognized_at_release != ["reach-left"])
     # soft without detection: the sensor bias and noise drag the robot off its task
     low = results["admittance-low"].metrics
-    assert low["tracking_error_rms_mps"] > results["proposed"].metrics["tracking_error_rms_mps"]
+    assert low.tracking_error_rms_mps > results["proposed"].metrics.tracking_error_rms_mps
 
 
 def test_metrics_recompute_identically(short_runs):
@@ -154,6 +163,7 @@ def test_cli_session_writes_metrics_figures_and_animation(trained, tmp_path, cap
                 "real_time_factor", "targets", "controller_parameters", "timing_s", "outputs"):
         assert key in m, key
     assert m["false_detections"] == 0 and m["recognized_at_release"] == ["reach-left"]
+    assert m["controller_parameters"]["detector"]["tank_size"] == 4.0     # the result's own configuration
     from PIL import Image
 
     with Image.open(out / "session.gif") as gif:

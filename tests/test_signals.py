@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 
 from lfd_ds import ConfigError, DataError, FixedAdmittance, LinearDS, NullDS, PointRobot, PolarDS
-from lfd_ds.robots.point import rollout
 from lfd_ds.actors.signals import (
     Constant,
     GaussianNoise,
@@ -19,6 +18,7 @@ from lfd_ds.actors.signals import (
     schedule,
     windows_of,
 )
+from lfd_ds.experiments.rollout import rollout
 
 DT = 1e-3
 T = np.arange(12000) * DT

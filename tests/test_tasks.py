@@ -7,6 +7,7 @@ import pytest
 
 from lfd_ds import load_task, load_tasks
 from lfd_ds.errors import ConfigError
+from lfd_ds.robots.reach import check_reachable
 
 GOOD = """\
 description = "test task"
@@ -96,8 +97,10 @@ def test_validation_errors_name_file_key_expectation_and_finding(tmp_path, edit,
 def test_unreachable_attractor_is_refused(tmp_path):
     text = GOOD.replace("high = [0.35, -0.22, 0.42]", "high = [0.35, -0.22, 1.5]").replace(
         "attractor = [-0.22, -0.52, 0.18]", "attractor = [-0.22, -0.52, 1.2]")
-    with pytest.raises(ConfigError, match="reach"):
-        load_task(write(tmp_path, text))
+    task = load_task(write(tmp_path, text))           # the schema is fine: a robot question
+    with pytest.raises(ConfigError, match="reach") as exc:
+        check_reachable(task)
+    assert "key 'attractor'" in str(exc.value) and str(task.path) in str(exc.value)
 
 
 def test_toml_syntax_error(tmp_path):

@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 
 from lfd_ds import load_task
-from lfd_ds.robots import kinematics as K
 from lfd_ds.actors.teleop import (
     MinimumJerkSpline,
     band_limited_noise,
@@ -14,6 +13,9 @@ from lfd_ds.actors.teleop import (
     plan_demo,
     record_demo,
 )
+from lfd_ds.robots import kinematics as K
+from lfd_ds.robots.ft_sensor import FTSensorModel
+from lfd_ds.robots.ur5 import UR5Sim
 
 
 def test_minimum_jerk_without_via_points_is_the_classic_quintic():
@@ -84,9 +86,6 @@ def test_plans_are_seeded_per_demonstration_and_respect_the_task():
 
 @pytest.mark.sim
 def test_a_demonstration_is_what_the_robot_did_and_ends_at_rest_on_the_attractor():
-    from lfd_ds.robots.ft_sensor import FTSensorModel
-    from lfd_ds.robots.ur5 import UR5Sim
-
     task = load_task("retreat")
     with UR5Sim(workspace=task.workspace, sensor=FTSensorModel.authors()) as sim:
         demo, info = record_demo(sim, task, seed=0, index=1)
@@ -112,8 +111,6 @@ def test_a_demonstration_is_what_the_robot_did_and_ends_at_rest_on_the_attractor
 
 @pytest.mark.sim
 def test_demonstration_i_depends_only_on_seed_and_i():
-    from lfd_ds.robots.ur5 import UR5Sim
-
     task = load_task("reach-right")
     with UR5Sim(workspace=task.workspace) as sim:
         first = [record_demo(sim, task, seed=2, index=i)[0] for i in range(2)]

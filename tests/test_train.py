@@ -8,6 +8,9 @@ import pytest
 from lfd_ds import load_demos, load_model, load_task
 from lfd_ds._io import data_dir
 from lfd_ds.cli import main
+from lfd_ds.commands import train as train_command
+from lfd_ds.experiments.training import TrainResult
+from lfd_ds.robots.ur5 import UR5Sim
 
 TASKS = ["reach-left", "reach-right", "retreat"]
 
@@ -34,11 +37,8 @@ def test_train_one_task_with_its_field_plot(tmp_path, capsys):
 
 
 def test_train_all_prints_the_total(tmp_path, capsys, monkeypatch):
-    from lfd_ds.experiments import training
-    from lfd_ds.experiments.training import TrainResult
-
     fake = {n: TrainResult(n, 25, tmp_path / f"{n}.json", None, 0.11, 0.01, 0.0) for n in TASKS}
-    monkeypatch.setattr(training, "train_task", lambda name, *a, **k: fake[name])
+    monkeypatch.setattr(train_command, "train_task", lambda name, *a, **k: fake[name])
     assert main(["train", "--all", "--out", str(tmp_path), "--no-plot"]) == 0
     lines = capsys.readouterr().out.strip().splitlines()
     assert len(lines) == 4 and lines[-1].startswith("total training time for 3 tasks: 0.36 s")
@@ -60,7 +60,6 @@ def test_each_model_drives_the_ur5_to_its_attractor_from_every_demonstration_sta
     """The learned DS commands the simulated robot (125 Hz control, 1 kHz physics) from the
     joint configuration each of the 25 demonstrations started in; each run stops once the TCP
     is within 5 mm of the attractor, or after 20 s; every run must end within 1 cm."""
-    from lfd_ds.robots.ur5 import UR5Sim
 
     task = load_task(name)
     model = load_model(models / f"{name}.json")

@@ -7,16 +7,19 @@ import warnings
 import numpy as np
 import pytest
 
+from lfd_ds.cli import main
+from lfd_ds.commands import bench_sim as bench
 from lfd_ds.errors import ConfigError, DataError, LfdDsError
+from lfd_ds.robots import ur5
+from lfd_ds.robots.ft_sensor import FTSensorModel
 from lfd_ds.robots.kinematics import rotation_error
+from lfd_ds.robots.ur5 import UR5Sim
 
 pytestmark = pytest.mark.sim
 
 
 @pytest.fixture
 def sim():
-    from lfd_ds.robots.ur5 import UR5Sim
-
     s = UR5Sim(seed=0)
     yield s
     s.close()
@@ -93,8 +96,6 @@ def test_commanded_twists_are_tracked(sim):
 
 
 def test_position_feedback_holds_the_pose_against_impacts():
-    from lfd_ds.robots.ur5 import UR5Sim
-
     devs = {}
     for fb in (True, False):
         with UR5Sim(position_feedback=fb) as s:
@@ -111,8 +112,6 @@ def test_position_feedback_holds_the_pose_against_impacts():
 
 
 def test_reference_tracking_removes_drift_over_a_long_motion():
-    from lfd_ds.robots.ur5 import UR5Sim
-
     final = {}
     for fb in (True, False):
         with UR5Sim(position_feedback=fb) as s:
@@ -127,9 +126,6 @@ def test_reference_tracking_removes_drift_over_a_long_motion():
 
 
 def test_same_seed_same_rollout_and_other_seeds_differ():
-    from lfd_ds.robots.ft_sensor import FTSensorModel
-    from lfd_ds.robots.ur5 import UR5Sim
-
     def rollout(seed):
         with UR5Sim(seed=seed, sensor=FTSensorModel(force_noise=0.2, torque_noise=0.01, force_bias=0.3)) as s:
             s.reset()
@@ -157,8 +153,6 @@ def test_reset_restarts_the_same_rollout(sim):
 
 
 def test_close_twice_is_fine_and_a_closed_sim_refuses_to_step():
-    from lfd_ds.robots.ur5 import UR5Sim
-
     with UR5Sim() as s:
         s.step([0.0, 0.0, 0.0])
     assert s.closed
@@ -187,8 +181,6 @@ def test_bad_force_raises(sim):
 
 
 def test_workspace_box_stops_outward_motion():
-    from lfd_ds.robots.ur5 import UR5Sim
-
     lo, hi = np.array([-0.5, -0.8, 0.1]), np.array([0.05, -0.2, 0.6])
     with UR5Sim(workspace=(lo, hi)) as s:
         s.reset()                                   # TCP at x = 0
@@ -201,8 +193,6 @@ def test_workspace_box_stops_outward_motion():
 
 
 def test_joint_velocity_limits_scale_the_whole_command():
-    from lfd_ds.robots.ur5 import UR5Sim
-
     with UR5Sim(max_linear_speed=10.0, position_feedback=False) as s:
         s.reset()
         v = np.array([0.0, -3.0, 0.0])
@@ -219,9 +209,6 @@ def test_joint_velocity_limits_scale_the_whole_command():
 
 
 def test_sensor_deadzone_hides_small_forces():
-    from lfd_ds.robots.ft_sensor import FTSensorModel
-    from lfd_ds.robots.ur5 import UR5Sim
-
     with UR5Sim(sensor=FTSensorModel(force_deadzone=5.0, torque_deadzone=0.5)) as s:
         s.reset()
         s.apply_external_force([0.0, 0.0, 3.0])
@@ -260,8 +247,6 @@ def test_render_gives_an_rgb_picture_headless(sim):
 
 
 def test_gui_without_display_falls_back_to_headless(monkeypatch):
-    from lfd_ds.robots import ur5
-
     monkeypatch.setattr(ur5, "_has_display", lambda: False)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
@@ -274,15 +259,11 @@ def test_gui_without_display_falls_back_to_headless(monkeypatch):
                                 dict(position_gain=-1.0), dict(workspace=([0, 0, 0], [0, 1, 1])),
                                 dict(sensor="noisy"), dict(urdf="/no/such.urdf")])
 def test_bad_parameters_are_config_errors(kw):
-    from lfd_ds.robots.ur5 import UR5Sim
-
     with pytest.raises(ConfigError):
         UR5Sim(**kw)
 
 
 def test_bench_sim_prints_its_figures(capsys):
-    from lfd_ds.cli import main
-
     assert main(["bench", "sim", "--seconds", "0.2", "--repeat", "1", "--no-accuracy"]) == 0
     out = capsys.readouterr().out
     assert "real-time factor (wall clock): median" in out and "controller per tick (us): median" in out
@@ -290,8 +271,6 @@ def test_bench_sim_prints_its_figures(capsys):
 
 
 def test_bench_accuracy_figures_meet_the_targets():
-    from lfd_ds.commands import bench_sim as bench
-
     pos, rot = bench.fk_error(n=20)
     assert pos < 1e-6 and rot < 1e-5
     tr = bench.tracking_errors()

@@ -16,9 +16,10 @@ import bisect
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import ClassVar
 
-from lfd_ds.errors import ConfigError
 from lfd_ds._vec3 import point3, unit3
+from lfd_ds.errors import ConfigError
 
 __all__ = ["Impact", "Vibration", "DisturbanceSchedule", "ForceMixer"]
 
@@ -57,6 +58,8 @@ class Impact:
     direction: tuple[float, float, float]
     rebound: float = 0.0
     kind: str = field(default="impact", init=False)
+    dim: ClassVar[int] = 3
+    state_dependent: ClassVar[bool] = False
 
     def __post_init__(self):
         if not (math.isfinite(self.start) and self.start >= 0 and math.isfinite(self.duration)
@@ -78,6 +81,12 @@ class Impact:
     def impulse(self) -> float:
         """Impulse of the first lobe (N s)."""
         return 2.0 * self.peak * self.duration / math.pi
+
+    def __call__(self, t: float, x=None, x_dot=None) -> tuple[float, float, float]:
+        """The force (N, base frame) at time ``t`` (a :class:`~lfd_ds.actors.base.ForceSource`)."""
+        m = self.value(t)
+        u = self.direction
+        return m * u[0], m * u[1], m * u[2]
 
     def value(self, t: float) -> float:
         """Signed magnitude along ``direction`` at time ``t`` (N)."""
@@ -117,6 +126,8 @@ class Vibration:
     phase: tuple[float, float, float] = (0.0, 0.0, 0.0)
     fade: float = 0.1
     kind: str = field(default="vibration", init=False)
+    dim: ClassVar[int] = 3
+    state_dependent: ClassVar[bool] = False
 
     def __post_init__(self):
         if not (math.isfinite(self.start) and self.start >= 0 and math.isfinite(self.duration)
@@ -140,6 +151,15 @@ class Vibration:
         """Largest force norm the vibration can reach (N)."""
         return math.sqrt(sum(a * a for a in self.amplitude))
 
+    def __call__(self, t: float, x=None, x_dot=None) -> tuple[float, float, float]:
+        """The force (N, base frame) at time ``t`` (a :class:`~lfd_ds.actors.base.ForceSource`)."""
+        a = self.envelope(t)
+        if a == 0.0:
+            return 0.0, 0.0, 0.0
+        w = 2.0 * math.pi * self.frequency * (t - self.start)
+        A, ph = self.amplitude, self.phase
+        return a * A[0] * math.sin(w + ph[0]), a * A[1] * math.sin(w + ph[1]), a * A[2] * math.sin(w + ph[2])
+
     def envelope(self, t: float) -> float:
         s = t - self.start
         if s < 0.0 or t >= self.end:
@@ -151,7 +171,8 @@ class Vibration:
 
 
 class DisturbanceSchedule:
-    """The sum of :class:`Impact` and :class:`Vibration` items, as a force of time.
+    """The sum of :class:`Impact` and :class:`Vibration` items, as a force of time (a
+    :class:`~lfd_ds.actors.base.ForceSource` with ``state_dependent = False``).
 
     Parameters
     ----------
@@ -163,6 +184,9 @@ class DisturbanceSchedule:
     >>> sched(1.005)
     (40.0, 0.0, 0.0)
     """
+
+    dim = 3
+    state_dependent = False
 
     def __init__(self, items: Sequence[Impact | Vibration] = ()):
         for it in items:
@@ -191,8 +215,8 @@ class DisturbanceSchedule:
         i = bisect.bisect_left(self._starts, stop)       # items[:i] start before ``stop``
         return i > 0 and self._ends_before[i - 1] > start
 
-    def __call__(self, t: float) -> tuple[float, float, float]:
-        """Total disturbance force at time ``t`` (N, base frame)."""
+    def __call__(self, t: float, x=None, x_dot=None) -> tuple[float, float, float]:
+        """Total disturbance force at time ``t`` (N, base frame); ``x`` and ``x_dot`` are unused."""
         fx = fy = fz = 0.0
         i = bisect.bisect_right(self._starts, t)          # items[i:] have not started
         if i == 0 or self._ends_before[i - 1] <= t:      # nothing running: the common case
@@ -202,20 +226,10 @@ class DisturbanceSchedule:
                 break                                   # sorted: nothing later is active
             if t >= it.end:
                 continue
-            if it.kind == "impact":
-                m = it.value(t)
-                u = it.direction
-                fx += m * u[0]
-                fy += m * u[1]
-                fz += m * u[2]
-            else:
-                a = it.envelope(t)
-                if a > 0.0:
-                    w = 2.0 * math.pi * it.frequency * (t - it.start)
-                    A, ph = it.amplitude, it.phase
-                    fx += a * A[0] * math.sin(w + ph[0])
-                    fy += a * A[1] * math.sin(w + ph[1])
-                    fz += a * A[2] * math.sin(w + ph[2])
+            f = it(t)
+            fx += f[0]
+            fy += f[1]
+            fz += f[2]
         return fx, fy, fz
 
 

@@ -59,8 +59,8 @@ from dataclasses import dataclass, fields
 
 import numpy.typing as npt
 
-from lfd_ds.errors import ConfigError
 from lfd_ds._vec3 import clamp3, point3, unit3
+from lfd_ds.errors import ConfigError
 
 __all__ = [
     "PersonParams",
@@ -185,6 +185,10 @@ class SimulatedPerson:
         ``"on-goal"``, ``"impatient"``, ``"tired"``) just before ``"release"``.
     """
 
+    #: A :class:`~lfd_ds.actors.base.ForceSource` of three components that perceives the robot.
+    dim = 3
+    state_dependent = True
+
     def __init__(self, goal: npt.ArrayLike, start_time: float, *, via: Sequence[npt.ArrayLike] = (),
                  impatient: bool = False, params: PersonParams | None = None):
         self.goal = point3("goal", goal)
@@ -300,6 +304,10 @@ class SimulatedPerson:
         e = self.envelope
         self.force = [e * f for f in self._filtered]
         return list(self.force)
+
+    def __call__(self, t: float, x: Sequence[float], x_dot: Sequence[float]) -> list[float]:
+        """:meth:`update` (the :class:`~lfd_ds.actors.base.ForceSource` protocol)."""
+        return self.update(t, x, x_dot)
 
     def _no_force(self) -> list[float]:
         self.force = [0.0, 0.0, 0.0]

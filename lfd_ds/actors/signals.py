@@ -98,7 +98,7 @@ class Signal:
         """A state-independent signal at times ``t``: shape (T,) -> (T, dim)."""
         if self.state_dependent:
             raise DataError(f"{type(self).__name__} depends on the robot state; simulate it in a "
-                            f"closed loop (lfd_ds.robots.point.rollout)")
+                            f"closed loop (lfd_ds.experiments.rollout.rollout)")
         ts = np.asarray(t, dtype=float).reshape(-1)
         return np.array([self.value(float(tk)) for tk in ts]).reshape(ts.shape[0], self.dim)
 

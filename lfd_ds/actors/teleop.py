@@ -25,8 +25,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from lfd_ds.data.demos import Demonstration
-from lfd_ds.errors import ConfigError
 from lfd_ds.data.tasks import Task
+from lfd_ds.errors import ConfigError
 
 __all__ = [
     "MinimumJerkSpline",
@@ -290,9 +290,8 @@ def drive(sim, task: Task, plan: TeleopPlan, on_tick=None) -> Demonstration:
         Times, TCP positions, velocities, orientations and measured wrenches at the control
         rate, with the joint positions as the extra ``joint_positions``.
     """
-    T = sim.control_dt
-    q0 = sim.inverse_kinematics(plan.start, task.orientation)
-    obs = sim.reset(q0, seed=plan.sensor_seed)
+    T = sim.dt
+    obs = sim.reset(position=plan.start, orientation=task.orientation, seed=plan.sensor_seed)
     log = [obs]
     n_motion = int(math.ceil(plan.duration / T))
     n_total = n_motion + int(math.ceil((HOMING_TIMEOUT + task.teleop.rest) / T)) + 2

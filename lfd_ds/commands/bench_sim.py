@@ -24,6 +24,11 @@ import time
 
 import numpy as np
 
+from lfd_ds.errors import ConfigError
+from lfd_ds.robots import kinematics as K
+from lfd_ds.robots.ft_sensor import FTSensorModel
+from lfd_ds.robots.ur5 import UR5Sim
+
 SUMMARY = "real-time factor of the simulated UR5 (1 kHz physics, 125 Hz control) and per-tick cost"
 EXAMPLES = """\
   lfd-ds bench sim                               20 s of simulated time, default rates
@@ -55,8 +60,6 @@ def _hand(t: float) -> tuple[float, float, float]:
 
 def fk_error(n: int = 200, seed: int = 0) -> tuple[float, float]:
     """Largest TCP position (m) and rotation-matrix entry error of the URDF against the DH model."""
-    from lfd_ds.robots import kinematics as K
-    from lfd_ds.robots.ur5 import UR5Sim
 
     rng = np.random.default_rng(seed)
     pos = rot = 0.0
@@ -75,7 +78,6 @@ def fk_error(n: int = 200, seed: int = 0) -> tuple[float, float]:
 
 def force_errors(seed: int = 0) -> dict:
     """Error (N) of the F/T estimate of a known force at the TCP: arm still, and moving."""
-    from lfd_ds.robots.ur5 import UR5Sim
 
     rng = np.random.default_rng(seed)
     out = {}
@@ -101,8 +103,6 @@ def force_errors(seed: int = 0) -> dict:
 
 def tracking_errors() -> dict:
     """Linear velocity error (m/s) against the held command, and orientation drift (rad), over 5 s."""
-    from lfd_ds.robots import kinematics as K
-    from lfd_ds.robots.ur5 import UR5Sim
 
     with UR5Sim() as sim:
         q0 = sim.reset().ee_orientation
@@ -118,7 +118,6 @@ def tracking_errors() -> dict:
 
 def run_once(seconds: float, physics_hz: float, control_hz: float, sensor) -> dict:
     """One timed run; returns wall time, real-time factor and per-tick costs (s)."""
-    from lfd_ds.robots.ur5 import UR5Sim
 
     with UR5Sim(physics_hz=physics_hz, control_hz=control_hz, sensor=sensor) as sim:
         sim.reset()
@@ -138,9 +137,6 @@ def run_once(seconds: float, physics_hz: float, control_hz: float, sensor) -> di
 
 
 def run(args: argparse.Namespace) -> int:
-    from lfd_ds.errors import ConfigError
-    from lfd_ds.robots.ft_sensor import FTSensorModel
-
     if args.seconds <= 0 or args.repeat < 1:
         raise ConfigError(f"--seconds > 0 and --repeat >= 1 expected, found {args.seconds} and {args.repeat}")
     import pybullet  # noqa: F401 - fail early with the usual message if it is missing

@@ -16,6 +16,15 @@ import platform
 import sys
 import time
 
+import numpy as np
+
+from lfd_ds._io import write_json
+from lfd_ds.ds.analytic import LinearDS
+from lfd_ds.errors import ConfigError
+from lfd_ds.interaction.admittance import Admittance
+from lfd_ds.interaction.controller import MotionComplianceController
+from lfd_ds.interaction.detector import GuidanceDetector
+
 SUMMARY = "time one guidance-detector step and one full controller step (median, p99 in us)"
 EXAMPLES = """\
   lfd-ds bench tick                         20000 timed steps of each
@@ -37,21 +46,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _stats(ns) -> dict:
-    import numpy as np
-
     us = np.asarray(ns, dtype=float) / 1e3
     return {"median_us": float(np.median(us)), "p99_us": float(np.percentile(us, 99)),
             "mean_us": float(us.mean()), "n": int(us.size)}
 
 
 def _cases(dim: int):
-    import numpy as np
-
-    from lfd_ds.ds.analytic import LinearDS
-    from lfd_ds.interaction.admittance import Admittance
-    from lfd_ds.interaction.controller import MotionComplianceController
-    from lfd_ds.interaction.detector import GuidanceDetector
-
     dt = 1e-3
     A = -2.0 * np.eye(dim) + 0.5 * np.eye(dim, k=1) - 0.5 * np.eye(dim, k=-1)
 
@@ -76,8 +76,6 @@ def _cases(dim: int):
 
 def measure(steps: int = 20000, warmup: int = 2000, dim: int = 3, seed: int = 0) -> dict:
     """Run the benchmark and return its figures (see the module docstring)."""
-    import numpy as np
-
     rng = np.random.default_rng(seed)
     n = steps + warmup
     F = rng.normal(0.0, 2.0, size=(n, dim))
@@ -125,8 +123,6 @@ def measure(steps: int = 20000, warmup: int = 2000, dim: int = 3, seed: int = 0)
 
 
 def run(args: argparse.Namespace) -> int:
-    from lfd_ds.errors import ConfigError
-
     if args.steps < 100 or args.warmup < 0 or args.dim < 1:
         raise ConfigError(f"expected --steps >= 100, --warmup >= 0, --dim >= 1, found {args.steps}, "
                           f"{args.warmup}, {args.dim}")
@@ -141,8 +137,6 @@ def run(args: argparse.Namespace) -> int:
     verdict = "met" if out["target_met"] else "MISSED"
     print(f"target: controller step median <= {TARGET_US:g} us: {verdict}")
     if args.json:
-        from lfd_ds._io import write_json
-
         write_json(args.json, out)
     if args.strict and not out["target_met"]:
         return 3

@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import argparse
 
+from lfd_ds.ds.certificate import check_stability
+from lfd_ds.ds.files import load_model
+
 SUMMARY = "re-check a model file's Lyapunov certificate (exit 0 certified, 1 not)"
 EXAMPLES = """\
   lfd-ds check models/reach-left.json
@@ -19,9 +22,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from lfd_ds.ds.certificate import check_stability
-    from lfd_ds.ds.model_io import load_model
-
     status = 0
     for path in args.models:
         model = load_model(path, check=False)  # a malformed or tampered file raises: one line, exit 1

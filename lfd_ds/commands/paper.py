@@ -3,6 +3,12 @@
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
+
+import numpy as np
+
+from lfd_ds._io import atomic_path, write_json
+from lfd_ds.evaluation.paper import FIGURES, available, load
 
 SUMMARY = "reproduce the paper's simulations (Figs. 5, 6, 7, 8, 15): a PNG and a JSON of numbers each"
 EXAMPLES = """\
@@ -13,8 +19,6 @@ EXAMPLES = """\
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    from lfd_ds.evaluation.paper import FIGURES
-
     parser.add_argument("figures", nargs="+", metavar="FIGURE", choices=[*FIGURES, "all"],
                         help=f"which figures: {', '.join(FIGURES)} or all")
     parser.add_argument("--out", default="paper_figures", metavar="DIR",
@@ -25,11 +29,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from pathlib import Path
-
-    from lfd_ds._io import atomic_path, write_json
-    from lfd_ds.evaluation.paper import FIGURES, available, load
-
     names = list(available()) if "all" in args.figures else list(dict.fromkeys(args.figures))
     modules = {name: load(name) for name in names}  # fail early on a figure missing from this build
     out = Path(args.out)
@@ -40,7 +39,6 @@ def run(args: argparse.Namespace) -> int:
         png = module.plot(result, out / f"{name}.png")
         js = write_json(out / f"{name}.json", result.to_json())
         if args.save_arrays:
-            import numpy as np
 
             with atomic_path(out / f"{name}.npz") as tmp:
                 np.savez_compressed(tmp, **result.arrays)

@@ -5,6 +5,11 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from lfd_ds.data.demos import load_demos
+from lfd_ds.ds.files import load_model
+from lfd_ds.ds.plots import plot_field
+from lfd_ds.plotting import save_figure
+
 SUMMARY = "plot a model's field (streamlines, mixture ellipses, demonstrations) to a PNG"
 EXAMPLES = """\
   lfd-ds plot models/reach-left.json                          -> models/reach-left.png
@@ -19,11 +24,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from lfd_ds.data.demos import load_demos
-    from lfd_ds.ds.model_io import load_model
-    from lfd_ds.ds.plots import plot_field
-    from lfd_ds.plotting import save_figure
-
     model = load_model(args.model)
     demos = load_demos(args.demos) if args.demos else None
     out = Path(args.out) if args.out else Path(args.model).with_suffix(".png")

@@ -6,6 +6,16 @@ import argparse
 import sys
 from pathlib import Path
 
+from tqdm import tqdm
+
+from lfd_ds._version import __version__
+from lfd_ds.actors import teleop
+from lfd_ds.data.demos import DemoSet
+from lfd_ds.data.tasks import FRAME, load_task
+from lfd_ds.errors import ConfigError
+from lfd_ds.robots.ft_sensor import FTSensorModel
+from lfd_ds.robots.ur5 import UR5Sim
+
 SUMMARY = "record demonstrations of a task on the simulated UR5 (scripted 6-D mouse teleoperator)"
 EXAMPLES = """\
   lfd-ds record --task reach-left --n 25 --seed 0 --out demos
@@ -32,16 +42,6 @@ def command_line(args: argparse.Namespace) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    from tqdm import tqdm
-
-    from lfd_ds import __version__
-    from lfd_ds.data.demos import DemoSet
-    from lfd_ds.errors import ConfigError
-    from lfd_ds.actors import teleop
-    from lfd_ds.robots.ft_sensor import FTSensorModel
-    from lfd_ds.robots.ur5 import UR5Sim
-    from lfd_ds.data.tasks import FRAME, load_task
-
     if args.n < 1:
         raise ConfigError(f"--n: expected at least 1 demonstration, found {args.n}")
     task = load_task(args.task)

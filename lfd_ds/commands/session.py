@@ -6,6 +6,19 @@ import argparse
 import time
 from pathlib import Path
 
+from lfd_ds._io import data_dir, write_json
+from lfd_ds.data.demos import load_demos
+from lfd_ds.data.tasks import load_tasks
+from lfd_ds.errors import ConfigError, DataError
+from lfd_ds.experiments.controllers import CONTROLLERS
+from lfd_ds.experiments.report.animation import write_animation
+from lfd_ds.experiments.report.figures import plot_path3d, plot_session
+from lfd_ds.experiments.report.tables import compare_table
+from lfd_ds.experiments.scenarios import SCENARIOS, build_scenario
+from lfd_ds.experiments.session import run_session
+from lfd_ds.experiments.training import ensure_models
+from lfd_ds.robots.reach import check_reachable
+
 SUMMARY = ("run the proactive-follower session on the simulated UR5 (paper's Fig. 13): metrics, "
            "time-series figure, 3-D path, animation")
 EXAMPLES = """\
@@ -18,8 +31,6 @@ EXAMPLES = """\
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    from lfd_ds.experiments.scenarios import SCENARIOS
-
     parser.add_argument("--out", default="session_out", help="output folder (default session_out)")
     parser.add_argument("--seed", type=int, default=0,
                         help="seed of the scenario's variations and the sensor noise (default 0)")
@@ -49,58 +60,49 @@ def _print_result(res, video: dict | None) -> None:
     for p in res.phases:
         head = f"  {p['start']:6.2f}-{p['end']:6.2f} s  {p['kind']:<10}  {p['name']}"
         if p["kind"] == "guidance":
-            g = m["guidance_phases"][gi]
+            g = m.guidance_phases[gi]
             gi += 1
-            wrong = f"; first took {', '.join(g['wrong_recognitions'])}" if g["wrong_recognitions"] else ""
-            rel = ("" if g["release_time_s"] is None else
-                   f"; h back below 0.1 {g['release_time_s']:.2f} s after the let-go")
-            print(f"{head}: detected in {_s(g['detection_latency_s'])}, {g['task']} recognised in "
-                  f"{_s(g['recognition_time_s'])}{wrong}; person {g['human_work_J']:.2f} J, "
-                  f"{g['human_impulse_Ns']:.1f} N s, {g['engagements']} engagement(s){rel}")
+            wrong = f"; first took {', '.join(g.wrong_recognitions)}" if g.wrong_recognitions else ""
+            rel = ("" if g.release_time_s is None else
+                   f"; h back below 0.1 {g.release_time_s:.2f} s after the let-go")
+            print(f"{head}: detected in {_s(g.detection_latency_s)}, {g.task} recognised in "
+                  f"{_s(g.recognition_time_s)}{wrong}; person {g.human_work_J:.2f} J, "
+                  f"{g.human_impulse_Ns:.1f} N s, {g.engagements} engagement(s){rel}")
         else:
-            a = m["autonomous_phases"][ai]
+            a = m.autonomous_phases[ai]
             ai += 1
-            print(f"{head}: final error {_mm(a['final_error_m'])} ({a['active_task_at_end']})")
-    print(f"recognized (task switches in order): {' -> '.join(m['recognized']) or 'none'}")
+            print(f"{head}: final error {_mm(a.final_error_m)} ({a.active_task_at_end})")
+    print(f"recognized (task switches in order): {' -> '.join(m.recognized) or 'none'}")
     print("targets:")
     labels = {"false_detections": "false detections", "max_deviation_under_disturbance_m":
               "max deviation under disturbance", "detection_latency_s": "detection latency per guidance",
               "final_error_m": "final error per autonomous phase", "real_time_factor": "real-time factor"}
-    for key, e in m["targets"].items():
-        tag = {True: "met   ", False: "MISSED", None: "n/a   "}[e["ok"]]
-        val = e["value"]
+    for key, e in m.targets.items():
+        tag = {True: "met   ", False: "MISSED", None: "n/a   "}[e.ok]
+        val = e.value
         if key.endswith("_m"):
             shown = ", ".join(_mm(v) for v in val) if isinstance(val, list) else _mm(val)
         elif isinstance(val, list):
             shown = ", ".join("never" if v is None else f"{v:.3f}" for v in val)
         else:
             shown = "n/a" if val is None else str(val)
-        op, bound = e["target"].split()
-        target = f"{op} {1000 * float(bound):g} mm" if key.endswith("_m") else e["target"]
+        op, bound = e.target.split()
+        target = f"{op} {1000 * float(bound):g} mm" if key.endswith("_m") else e.target
         print(f"  [{tag}] {labels[key]}: {shown} (target {target})")
     extra = f"; rendering {video['render_s']:.1f} s apart" if video else ""
-    print(f"real-time factor {m['real_time_factor']}: {m['simulated_s']:.1f} s simulated in "
-          f"{m['loop_wall_s']:.2f} s of control loop (physics, F/T, controller, person, recording){extra}; "
-          f"by CPU time {m['real_time_factor_cpu']} (the wall-time figure drops when other work shares "
+    print(f"real-time factor {m.real_time_factor}: {m.simulated_s:.1f} s simulated in "
+          f"{m.loop_wall_s:.2f} s of control loop (physics, F/T, controller, person, recording){extra}; "
+          f"by CPU time {m.real_time_factor_cpu} (the wall-time figure drops when other work shares "
           f"the CPU)")
 
 
 def run(args: argparse.Namespace) -> int:
-    from lfd_ds._io import data_dir, write_json
-    from lfd_ds.data.demos import load_demos
-    from lfd_ds.errors import ConfigError
-    from lfd_ds.experiments.scenarios import build_scenario
-    from lfd_ds.experiments.session import ADMITTANCE, CONTROLLERS, DETECTOR, run_session
-    from lfd_ds.experiments.session_report import compare_table, plot_path3d, plot_session, write_animation
-    from lfd_ds.data.tasks import load_tasks
-    from lfd_ds.experiments.training import ensure_models
-
     t_start = time.perf_counter()
     if args.seed < 0:
         raise ConfigError(f"--seed: expected a non-negative integer, found {args.seed}")
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    tasks = load_tasks()
+    tasks = {name: check_reachable(task) for name, task in load_tasks().items()}
     sc = build_scenario(args.scenario, args.seed)
     sc.check_tasks(tasks)
     models_dir = Path(args.models) if args.models else out / "models"
@@ -118,7 +120,7 @@ def run(args: argparse.Namespace) -> int:
     for name in tasks:
         try:
             demos[name] = load_demos(data_dir("demos") / f"{name}.npz")
-        except (OSError, ValueError):
+        except (OSError, DataError):
             pass
     outputs = {"metrics": out / "metrics.json", "figure": plot_session(res, out / "session.png"),
                "path3d": plot_path3d(res, out / "path3d.png", demos=demos),
@@ -142,16 +144,14 @@ def run(args: argparse.Namespace) -> int:
             t0 = time.perf_counter()
             results[name] = run_session(sc, seed=args.seed, models=models, controller=name, tasks=tasks)
             timing[f"compare_{name}_s"] = time.perf_counter() - t0
-            write_json(out / f"metrics_{name}.json", results[name].metrics)
+            write_json(out / f"metrics_{name}.json", results[name].metrics.to_dict())
             plot_session(results[name], out / f"session_{name}.png")
         compare = compare_table(results, out / "compare.md", out / "compare.json")
         outputs["compare"] = out / "compare.md"
         outputs["compare_json"] = out / "compare.json"
     timing["total_s"] = time.perf_counter() - t_start
-    doc = {**res.metrics, "scenario_definition": sc.as_dict(),
-           "controller_parameters": {"detector": {**DETECTOR, "dt": res.dt, "max_fill": 0.99},
-                                     "admittance": ADMITTANCE, "composition": "x_d = x_t + x_a (eq. 12)",
-                                     "adaptation_gain_s_per_m2": 40.0, "control_hz": 125.0},
+    doc = {**res.metrics.to_dict(), "scenario_definition": sc.as_dict(),
+           "controller_parameters": res.config.as_dict(),
            "models": {n: str(models_dir / f"{n}.json") for n in tasks},
            "timing_s": {k: (round(v, 3) if isinstance(v, float) else v) for k, v in timing.items()},
            "outputs": {k: str(v) for k, v in outputs.items()}}

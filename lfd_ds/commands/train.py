@@ -4,6 +4,10 @@ from __future__ import annotations
 
 import argparse
 
+from lfd_ds.data.tasks import load_task, load_tasks
+from lfd_ds.errors import ConfigError
+from lfd_ds.experiments.training import train_task
+
 SUMMARY = "learn a certified-stable DS (SEDS) for a task from its demonstrations; save model + field plot"
 EXAMPLES = """\
   lfd-ds train --all --out models                      every task, from the shipped demos/
@@ -24,10 +28,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from lfd_ds.errors import ConfigError
-    from lfd_ds.data.tasks import load_task, load_tasks
-    from lfd_ds.experiments.training import train_task
-
     if args.all and args.demos:
         raise ConfigError("--demos: expected together with --task (one file for one task), found with --all")
     names = list(load_tasks()) if args.all else [load_task(args.task).name]

@@ -26,7 +26,9 @@ base frame (``"ur5_base"``: UR's *Base* frame, z up; the person works on the -y 
     min_distance = 0.15          # m, nearest start to the attractor
 
 Every problem raises :class:`~lfd_ds.errors.ConfigError` naming the file, the key, what was
-expected and what was found.
+expected and what was found. This module checks the schema and the geometry of the boxes only;
+whether a robot can reach the task is the robot's question
+(:func:`lfd_ds.robots.reach.check_reachable` for the UR5).
 """
 
 from __future__ import annotations
@@ -269,31 +271,9 @@ def _parse(path: Path, data: dict) -> Task:
     if farthest < teleop.min_distance:
         raise c.fail("teleop.min_distance", f"at most {farthest:.3f} m (the start box's farthest corner "
                      "from the attractor)", teleop.min_distance)
-    _check_reachable(c, attractor, start_lo, start_hi, orientation)
     return Task(name=name, description=description, attractor=attractor, start_low=start_lo,
                 start_high=start_hi, workspace_low=ws_lo, workspace_high=ws_hi, orientation=orientation,
                 teleop=teleop, path=path)
-
-
-def _check_reachable(c: _Checker, attractor, lo, hi, orientation) -> None:
-    """The attractor and the start box's corners must be reachable by the shipped UR5 model."""
-    from lfd_ds.robots import kinematics as K
-    from lfd_ds.robots.assets.make_urdf import tcp_transform
-    from lfd_ds.robots.ur5 import SEED_Q
-
-    R = K.quat_to_matrix(orientation)
-    tool = tcp_transform()
-    corners = [np.where([(i >> b) & 1 for b in range(3)], hi, lo) for i in range(8)]
-    for key, point in [("attractor", attractor)] + [("start", p) for p in corners]:
-        try:
-            q = K.inverse_kinematics(point, R, SEED_Q, tool, tol=1e-7)
-        except ConfigError:
-            raise c.fail(key, "poses the UR5 can reach with the tool in the task's orientation",
-                         point.tolist()) from None
-        sigma = float(np.linalg.svd(K.jacobian(q, tool), compute_uv=False)[-1])
-        if sigma < 0.05:
-            raise c.fail(key, "poses away from singularities (smallest singular value >= 0.05)",
-                         {"point": point.tolist(), "singular value": round(sigma, 4)})
 
 
 def load_task(name_or_path: str | os.PathLike) -> Task:

@@ -1,8 +1,9 @@
 """Analytic dynamical systems: linear with norm saturation, the null DS, the polar limit-cycle pair.
 
-Every DS follows the package protocol (CONTRIBUTING.md): ``ds(X)`` is vectorised over ``X`` of
-shape (N, d) and maps a single point of shape (d,) to shape (d,); ``dim`` and ``attractor``
-describe it. They also provide ``at_point(x) -> list`` on a sequence of d floats, the same
+Every DS follows the package protocol (:class:`~lfd_ds.ds.base.DynamicalSystem`): ``ds(X)`` is
+vectorised over ``X`` of shape (N, d) and maps a single point of shape (d,) to shape (d,);
+``dim`` and ``attractor`` describe it. They also provide the fast path of
+:class:`~lfd_ds.ds.base.SupportsAtPoint`, ``at_point(x) -> list`` on a sequence of d floats, the same
 arithmetic in plain Python for the 1 kHz controller loop (numpy costs about a microsecond per
 call on tiny arrays). ``ds(X)`` performs the identical floating-point operations in the same
 order, so both agree bit for bit (tested).

@@ -47,16 +47,19 @@ References
 
 from __future__ import annotations
 
+import hashlib
 import inspect
+import json
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
 import numpy.typing as npt
 
-from lfd_ds.errors import DataError
+from lfd_ds._io import to_jsonable
 from lfd_ds.ds.gmm_ds import GMMDS
+from lfd_ds.errors import DataError
 
-__all__ = ["StabilityReport", "CheckResult", "check_stability", "certificate_fingerprint",
+__all__ = ["StabilityReport", "CheckResult", "check_stability", "certificate_fingerprint", "current_report",
            "rollout_to_attractor"]
 
 FAR_RADII = (10.0, 1e3, 1e6)     # in data extents from the attractor
@@ -104,7 +107,7 @@ class StabilityReport:
     fingerprint : str
         SHA-256 of everything the checks depended on (the field, the training scales, the
         check options): a report whose fingerprint matches :func:`certificate_fingerprint`
-        still holds for the model (see :func:`~lfd_ds.ds.model_io.save_model`).
+        still holds for the model (see :func:`current_report`).
     """
 
     certified: bool
@@ -171,11 +174,6 @@ def certificate_fingerprint(model, **options) -> str:
     (an edited matrix, other options) gives another fingerprint. Options not given take
     :func:`check_stability`'s defaults.
     """
-    import hashlib
-    import json
-
-    from lfd_ds._io import to_jsonable
-
     bound = _CHECK_SIGNATURE.bind(model, **options)
     bound.apply_defaults()
     options = {k: v for k, v in bound.arguments.items() if k != "model"}
@@ -451,3 +449,31 @@ def check_stability(model, *, starts: npt.ArrayLike | None = None, n_random: int
 
 
 _CHECK_SIGNATURE = inspect.signature(check_stability)  # the options a fingerprint covers
+
+
+def current_report(model, **options) -> StabilityReport:
+    """The certificate of ``model`` for ``options``, reused when it still holds.
+
+    The model's own ``stability_report_`` is returned when it is certified and its
+    fingerprint shows it was made for exactly this field, these training scales and these
+    check options (a model straight from ``fit`` or from
+    :func:`~lfd_ds.ds.files.load_model`); otherwise (no report, a failed one, or a model
+    changed since) :func:`check_stability` runs again.
+
+    Parameters
+    ----------
+    model : SEDS or GMMDS
+    **options
+        Keyword arguments of :func:`check_stability` (``random_state``, ...).
+
+    Returns
+    -------
+    StabilityReport
+        Not stored on the model; the caller decides.
+    """
+    report = getattr(model, "stability_report_", None)
+    if (report is not None and report.certified
+            and report.fingerprint == certificate_fingerprint(model, **options)):
+        return report
+    return check_stability(model, **options)
+

@@ -76,8 +76,9 @@ def saturate(V: np.ndarray, max_speed: float | None) -> np.ndarray:
 class GMMDS:
     """A fitted mixture of linear DS, ``f(x) = sum_k gamma_k(x) (A_k x + b_k)``.
 
-    A dynamical system in the package's sense: ``ds(X) -> X_dot`` vectorised over (N, d),
-    a single point (d,) giving (d,), with ``dim`` and ``attractor``.
+    A dynamical system in the package's sense (:class:`~lfd_ds.ds.base.DynamicalSystem`):
+    ``ds(X) -> X_dot`` vectorised over (N, d), a single point (d,) giving (d,), with ``dim``
+    and ``attractor``; ``at_point`` is its fast path.
 
     Parameters
     ----------

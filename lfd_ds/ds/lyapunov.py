@@ -24,6 +24,9 @@ unique. This replaces the non-convex CLF-DM cost that ds-opt fits with ``fmincon
 (stable-ds-and-lasa.md, A.2) by a convex surrogate in the spirit of the hinge loss of
 SunannnSun/dsopt, here over samples rather than cluster means.
 
+cvxpy is imported when a program is solved, not with this module: :mod:`lfd_ds.ds` exports
+:func:`learn_lyapunov_matrix` and stays cheap to import (about 0.1 s instead of 0.85 s).
+
 References
 ----------
 .. [1] N. Figueroa and A. Billard, "A physically-consistent Bayesian non-parametric

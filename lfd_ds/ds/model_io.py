@@ -1,4 +1,11 @@
-"""Model files: versioned, human-readable JSON, re-certified on load; export to LASA's YAML.
+"""The model file format: canonical JSON, its SHA-256, the header, atomic writes, validated reads.
+
+This module knows bytes, not models. What goes into the body is the model's own business
+(:meth:`SEDS.to_state <lfd_ds.ds.seds.SEDS.to_state>` and
+:meth:`SEDS.from_state <lfd_ds.ds.seds.SEDS.from_state>`); certifying on save, refusing an
+uncertified model and re-certifying on load are the policy of :mod:`lfd_ds.ds.files`
+(:func:`~lfd_ds.ds.files.save_model`, :func:`~lfd_ds.ds.files.load_model`). The LASA YAML
+export lives in :mod:`lfd_ds.ds.lasa_yaml`.
 
 File format ``lfd_ds.model`` version 1
 --------------------------------------
@@ -25,12 +32,16 @@ bit; small numeric arrays sit on one line each)::
     sha256           SHA-256 of the canonical JSON (sorted keys, no spaces) of all the
                      other fields
 
-Loading (:func:`load_model`) refuses, with :class:`~lfd_ds.errors.ModelFileError`, a
-file that is missing, not JSON (for example truncated), of another format or version,
-with missing or malformed fields, whose hash does not match (edited or corrupted), or
-whose re-computed certificate fails: a file edited to be unstable is refused even when
-its hash has been fixed up. Writes are atomic: a failed save leaves an existing file
-intact, and an uncertified model is never written.
+The first five fields are the header (:data:`HEADER_FIELDS`, written by
+:func:`write_model_file`); ``dim`` to ``fit_info`` are the model's state
+(:meth:`~lfd_ds.ds.seds.SEDS.to_state`) and ``certificate`` the report it was saved with
+(:meth:`~lfd_ds.ds.seds.SEDS.save`).
+
+:func:`read_model_file` refuses, with :class:`~lfd_ds.errors.ModelFileError`, a file that
+is missing, not JSON (for example truncated), not an object, of another format or version,
+without a ``sha256`` or whose hash does not match (edited or corrupted);
+:func:`require_field` refuses missing or mistyped fields. Writes are atomic: a failed write
+leaves an existing file intact.
 """
 
 from __future__ import annotations
@@ -41,24 +52,20 @@ import json
 import os
 from pathlib import Path
 
-import numpy as np
-
 from lfd_ds._io import atomic_write_text, to_jsonable
-from lfd_ds.errors import DataError, ModelFileError, StabilityError
-from lfd_ds.ds.gmm_ds import GMMDS
+from lfd_ds._version import __version__
+from lfd_ds.errors import ModelFileError
 
-__all__ = ["save_model", "load_model", "export_lasa_yaml", "model_to_dict", "FORMAT_NAME", "FORMAT_VERSION"]
+__all__ = ["FORMAT_NAME", "FORMAT_VERSION", "HEADER_FIELDS", "content_hash", "file_header", "file_label",
+           "write_model_file", "read_model_file", "require_field"]
 
 FORMAT_NAME = "lfd_ds.model"
 FORMAT_VERSION = 1
+#: The fields every model file starts with, in this order.
+HEADER_FIELDS = ("format", "version", "model_type", "lfd_ds_version", "created_utc")
 
 
-# -- JSON helpers ---------------------------------------------------------------------------------
-
-
-def _plain(obj):
-    """Plain JSON types: numpy -> lists/floats, tuples -> lists, non-finite floats -> None."""
-    return to_jsonable(obj)
+# -- bytes ------------------------------------------------------------------------------------------
 
 
 def _canonical(content: dict) -> bytes:
@@ -67,7 +74,11 @@ def _canonical(content: dict) -> bytes:
 
 
 def content_hash(content: dict) -> str:
-    """SHA-256 (hex) of the canonical JSON of ``content`` (without its ``sha256`` field)."""
+    """SHA-256 (hex) of the canonical JSON of ``content`` (without its ``sha256`` field).
+
+    Canonical: sorted keys, no spaces, ASCII, NaN refused. The order of the fields in the
+    file does not matter.
+    """
     return hashlib.sha256(_canonical({k: v for k, v in content.items() if k != "sha256"})).hexdigest()
 
 
@@ -90,71 +101,70 @@ def _dumps(obj, indent: int = 0) -> str:
     return json.dumps(obj, allow_nan=False)
 
 
-# -- saving ---------------------------------------------------------------------------------------
+# -- writing --------------------------------------------------------------------------------------
 
 
-def model_to_dict(model) -> dict:
-    """The file content of a fitted SEDS model (without the hash)."""
-    from lfd_ds import __version__
-
-    ds = model.ds_
-    gmm = getattr(model, "gmm_", None)
-    feature = None
-    if gmm is not None:
-        feature = {"features": getattr(model, "features", None), "weights": gmm.weights_,
-                   "means": gmm.means_, "covariances": gmm.covariances_}
-    report = getattr(model, "stability_report_", None)
-    params = model.get_params(deep=False)
-    if not isinstance(params.get("lyapunov"), str):
-        params["lyapunov"] = np.asarray(params["lyapunov"], float)
-    return _plain({
-        "format": FORMAT_NAME, "version": FORMAT_VERSION, "model_type": "SEDS", "lfd_ds_version": __version__,
-        "created_utc": _dt.datetime.now(_dt.timezone.utc).replace(microsecond=0).isoformat(),
-        "dim": ds.dim, "n_components": ds.n_components,
-        "ds": {"attractor": ds.attractor, "priors": ds.priors, "means": ds.means,
-               "covariances": ds.covariances, "A": ds.A, "b": ds.b, "P": ds.P, "max_speed": ds.max_speed},
-        "hyperparameters": params, "feature_mixture": feature,
-        "training": getattr(model, "training_", {}), "fit_info": getattr(model, "fit_info_", {}),
-        "certificate": None if report is None else report.to_dict(),
-    })
+def file_header(model_type: str) -> dict:
+    """The header fields (:data:`HEADER_FIELDS`) of a file written now by this package."""
+    return {"format": FORMAT_NAME, "version": FORMAT_VERSION, "model_type": model_type,
+            "lfd_ds_version": __version__,
+            "created_utc": _dt.datetime.now(_dt.timezone.utc).replace(microsecond=0).isoformat()}
 
 
-def save_model(model, path: str | os.PathLike) -> Path:
-    """Certify ``model`` and write it to ``path`` atomically (format above).
+def write_model_file(path: str | os.PathLike, model_type: str, body: dict) -> Path:
+    """Write header, ``body`` and hash to ``path`` atomically (format above).
 
-    The model's own ``stability_report_`` is reused when its fingerprint shows it was made
-    for exactly this field and these check options (a model straight from ``fit`` or
-    ``load_model``); otherwise (no report, or the model was changed since) the certificate
-    is run again.
+    Parameters
+    ----------
+    path : str or path-like
+    model_type : str
+        The class of model, e.g. ``"SEDS"`` (what the loader dispatches on).
+    body : dict
+        The fields after the header, in file order; numpy arrays and scalars are turned
+        into plain JSON (non-finite floats become null).
+
+    Returns
+    -------
+    Path
 
     Raises
     ------
-    StabilityError
-        If the model fails its certificate (nothing is written).
+    ModelFileError
+        If ``body`` holds a header field or ``sha256`` (those belong to this module).
     """
-    from lfd_ds.ds.certificate import certificate_fingerprint, check_stability
-
-    if getattr(model, "ds_", None) is None:
-        raise DataError("save: expected a fitted model (call fit or fit_demos first)")
-    seed = getattr(model, "random_state", 0)
-    report = getattr(model, "stability_report_", None)
-    current = (report is not None and report.certified
-               and report.fingerprint == certificate_fingerprint(model, random_state=seed))
-    if not current:
-        report = check_stability(model, random_state=seed)
-    if not report.certified:
-        raise StabilityError(f"refusing to save a model that fails its certificate: {report.failures()}",
-                             report=report)
-    model.stability_report_ = report
-    content = model_to_dict(model)
+    clash = sorted(set(body) & {*HEADER_FIELDS, "sha256"})
+    if clash:
+        raise ModelFileError(f"model file {str(path)!r}: expected a body without the header fields, "
+                             f"found {clash}")
+    content = {**file_header(model_type), **to_jsonable(body)}
     content["sha256"] = content_hash(content)
     return atomic_write_text(path, _dumps(content) + "\n")
 
 
-# -- loading --------------------------------------------------------------------------------------
+# -- reading --------------------------------------------------------------------------------------
 
 
-def _field(content: dict, key: str, where: str, kind=dict):
+def file_label(path: str | os.PathLike) -> str:
+    """How messages name a model file: ``model file '<path>'``."""
+    return f"model file {str(path)!r}"
+
+
+def require_field(content: dict, key: str, where: str, kind: type | None = dict):
+    """``content[key]``, checked to exist and (unless ``kind`` is None) to be a ``kind``.
+
+    Parameters
+    ----------
+    content : dict
+    key : str
+    where : str
+        Prefix of the message (see :func:`file_label`).
+    kind : type or None
+
+    Raises
+    ------
+    ModelFileError
+        If the field is missing or of another type.
+    """
     if key not in content:
         raise ModelFileError(f"{where}: expected a field {key!r}, found none")
     val = content[key]
@@ -163,46 +173,26 @@ def _field(content: dict, key: str, where: str, kind=dict):
     return val
 
 
-def _rebuild_gmm(feature: dict | None):
-    if not feature:
-        return None
-    from sklearn.mixture import GaussianMixture
-
-    w, m, c = (np.asarray(feature[k], float) for k in ("weights", "means", "covariances"))
-    gmm = GaussianMixture(n_components=len(w), covariance_type="full")
-    gmm.weights_, gmm.means_, gmm.covariances_ = w, m, c
-    chol = np.linalg.cholesky(c)
-    gmm.precisions_cholesky_ = np.swapaxes(np.linalg.inv(chol), 1, 2)
-    gmm.precisions_ = gmm.precisions_cholesky_ @ np.swapaxes(gmm.precisions_cholesky_, 1, 2)
-    gmm.converged_, gmm.n_iter_, gmm.n_features_in_ = True, 0, m.shape[1]
-    return gmm
-
-
-def load_model(path: str | os.PathLike, check: bool = True):
-    """Read a model file, verify it and (by default) re-check its certificate.
+def read_model_file(path: str | os.PathLike) -> dict:
+    """Read a model file and check its format, version and hash.
 
     Parameters
     ----------
     path : str or path-like
-    check : bool
-        Re-run :func:`~lfd_ds.ds.certificate.check_stability` and refuse a failing model;
-        ``False`` only validates the file (``lfd-ds check`` uses it to print the report).
 
     Returns
     -------
-    SEDS
-        A fitted estimator (``model(X)``, ``A_``, ``stability_report_`` when checked, ...).
+    dict
+        Every field of the file (header, model state, ``certificate``, ``sha256``), as JSON
+        types. The body is not interpreted here.
 
     Raises
     ------
     ModelFileError
-        Missing, truncated or malformed file, unknown format or version, hash mismatch, or
-        (with ``check``) a failed certificate.
+        Missing or unreadable file, not JSON (truncated or corrupted), not an object,
+        another format or version, no ``sha256``, or a hash that does not match.
     """
-    from lfd_ds.ds.certificate import check_stability
-    from lfd_ds.ds.seds import SEDS
-
-    where = f"model file {str(path)!r}"
+    where = file_label(path)
     try:
         text = Path(path).read_text(encoding="utf-8")
     except FileNotFoundError:
@@ -220,127 +210,9 @@ def load_model(path: str | os.PathLike, check: bool = True):
         raise ModelFileError(f"{where}: expected format {FORMAT_NAME!r}, found {content.get('format')!r}")
     if content.get("version") != FORMAT_VERSION:
         raise ModelFileError(f"{where}: expected version {FORMAT_VERSION}, found {content.get('version')!r}")
-    stored = _field(content, "sha256", where, str)
+    stored = require_field(content, "sha256", where, str)
     actual = content_hash(content)
     if stored != actual:
         raise ModelFileError(f"{where}: content hash mismatch (stored {stored[:12]}..., computed "
                              f"{actual[:12]}...): the file was edited or corrupted")
-    dsd = _field(content, "ds", where)
-    try:
-        missing = [k for k in ("attractor", "priors", "means", "covariances", "A", "b", "P")
-                   if dsd.get(k) is None]
-        if missing:
-            raise ModelFileError(f"{where}: ds is missing {missing}")
-        ds = GMMDS(dsd["priors"], dsd["means"], dsd["covariances"], dsd["A"], dsd["b"], dsd["attractor"],
-                   dsd["P"], dsd.get("max_speed"))
-        if content.get("dim") != ds.dim or content.get("n_components") != ds.n_components:
-            raise ModelFileError(f"{where}: dim/n_components ({content.get('dim')}, "
-                                 f"{content.get('n_components')}) do not match the arrays "
-                                 f"({ds.dim}, {ds.n_components})")
-        params = _field(content, "hyperparameters", where)
-        model = SEDS()
-        known = model.get_params(deep=False)
-        model.set_params(**{k: (tuple(v) if k == "n_components_range" else v)
-                            for k, v in params.items() if k in known})
-        model.gmm_ = _rebuild_gmm(content.get("feature_mixture"))
-    except (DataError, ValueError, TypeError, KeyError, np.linalg.LinAlgError) as exc:
-        raise ModelFileError(f"{where}: malformed model ({' '.join(str(exc).split())})") from exc
-    model.ds_ = ds
-    model._set_learned()
-    model.training_ = dict(content.get("training") or {})
-    model.fit_info_ = dict(content.get("fit_info") or {})
-    if check:
-        report = check_stability(model, random_state=model.random_state)
-        if not report.certified:
-            raise ModelFileError(f"{where}: the stored model fails its stability certificate "
-                                 f"({report.failures()})")
-        model.stability_report_ = report
-    return model
-
-
-# -- LASA YAML export -----------------------------------------------------------------------------
-
-
-def _yaml_number(v: float) -> str:
-    s = repr(float(v))
-    if "e" in s and "." not in s.split("e")[0]:   # 1e-05 -> 1.0e-05 (YAML 1.1 floats need a dot)
-        m, e = s.split("e")
-        s = f"{m}.0e{e}"
-    return s
-
-
-def _yaml_list(values) -> str:
-    return "[" + ", ".join(_yaml_number(v) for v in np.ravel(values, order="F")) + "]"
-
-
-def export_lasa_yaml(model, path: str | os.PathLike, name: str | None = None) -> Path:
-    """Write the model in the YAML layout of LASA's C++ LPV-DS / GMM-DS evaluators.
-
-    Keys (lasa-code-notes §3.4; MATLAB ``save_lpvDS_to_Yaml`` layout): ``name``, ``K``,
-    ``M`` (dimension), ``Priors`` (K), ``Mu`` (the M x K matrix of means), ``Sigma`` (the
-    M x M x K covariances, full and symmetric), ``A`` (M x M x K), ``attractor`` (M), and,
-    when known, ``x0_all`` (M x n demonstration starts) and ``dt``. Every matrix is
-    flattened **column-major** (MATLAB order): ``Mu`` lists component after component,
-    ``Sigma`` and ``A`` list each component's matrix column by column.
-
-    Their evaluator computes ``x_dot = sum_k gamma_k(x) A_k (x - attractor)``: the offsets
-    ``b_k = -A_k x*`` of this package are exactly that convention, so no ``b`` is written
-    (a model whose ``b_k`` differ from ``-A_k x*`` is refused). Far from the data their
-    code falls back to uniform weights where ours takes the slowest-decaying component;
-    both are convex combinations of the certified systems.
-
-    Parameters
-    ----------
-    model : SEDS or GMMDS
-        A certified model (re-checked here).
-    path : str or path-like
-    name : str, optional
-        Model name written to ``name`` (default: the training task or "lfd_ds_model").
-
-    Returns
-    -------
-    Path
-
-    Raises
-    ------
-    StabilityError
-        If the model fails its certificate.
-    DataError
-        If some ``b_k`` is not ``-A_k x*``.
-    """
-    from lfd_ds import __version__
-    from lfd_ds.ds.certificate import check_stability
-
-    ds = model if isinstance(model, GMMDS) else model.ds_
-    report = check_stability(model)
-    if not report.certified:
-        raise StabilityError(f"refusing to export a model that fails its certificate: {report.failures()}",
-                             report=report)
-    res = np.linalg.norm(np.einsum("kij,j->ki", ds.A, ds.attractor) + ds.b, axis=1)
-    if np.any(res > report.equilibrium_tolerance):
-        raise DataError(f"export_lasa_yaml: expected b_k = -A_k x* (the LPV-DS convention), found residual "
-                        f"{res.max():.3g}")
-    training = getattr(model, "training_", None) or {}
-    name = name or training.get("task") or "lfd_ds_model"
-    K, M = ds.n_components, ds.dim
-    lines = [
-        f"# GMM-based LPV-DS exported by lfd_ds {__version__}:",
-        "#   x_dot = sum_k gamma_k(x) A_k (x - attractor),",
-        "#   gamma_k(x) = Priors_k N(x | Mu_k, Sigma_k) / sum_j Priors_j N(x | Mu_j, Sigma_j)",
-        "# matrices flattened column-major (MATLAB order); units of the training data "
-        f"({training.get('units', {}).get('position', 'unknown')})",
-        f"name: {json.dumps(str(name))}",
-        f"K: {K}",
-        f"M: {M}",
-        f"Priors: {_yaml_list(ds.priors)}",
-        f"Mu: {_yaml_list(ds.means.T)}",
-        f"Sigma: {_yaml_list(np.transpose(ds.covariances, (1, 2, 0)))}",
-        f"A: {_yaml_list(np.transpose(ds.A, (1, 2, 0)))}",
-        f"attractor: {_yaml_list(ds.attractor)}",
-    ]
-    starts = training.get("starts")
-    if starts:
-        lines.append(f"x0_all: {_yaml_list(np.asarray(starts, float).T)}")
-    if training.get("rate_hz"):
-        lines.append(f"dt: {_yaml_number(1.0 / float(training['rate_hz']))}")
-    return atomic_write_text(path, "\n".join(lines) + "\n")
+    return content

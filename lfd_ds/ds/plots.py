@@ -11,7 +11,9 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from lfd_ds.ds.gmm_ds import GMMDS
 from lfd_ds.errors import DataError
+from lfd_ds.plotting import pyplot
 
 __all__ = ["plot_field"]
 
@@ -20,8 +22,6 @@ _AXES = "xyz"
 
 
 def _field_of(model):
-    from lfd_ds.ds.gmm_ds import GMMDS
-
     ds = model if isinstance(model, GMMDS) else getattr(model, "ds_", None)
     if ds is None and callable(model) and getattr(model, "attractor", None) is not None:
         return model, None
@@ -111,8 +111,6 @@ def plot_field(model, demos=None, ax=None, grid: int = 60, density: float = 1.2,
     -------
     matplotlib.figure.Figure
     """
-    from lfd_ds.plotting import pyplot
-
     predict, ds = _field_of(model)
     att = np.asarray(getattr(model, "attractor", None) if ds is None else ds.attractor, float)
     dim = int(att.shape[0])

@@ -5,7 +5,7 @@ in the LPV-DS form of Figueroa & Billard 2018 [2]_, learned in three convex or
 closed-form steps (unlike the original SEDS, which optimises the mixture and the linear
 systems jointly with a non-convex solver):
 
-1. **The mixture** (:func:`fit_mixture`). scikit-learn's ``GaussianMixture`` clusters the
+1. **The mixture** (:func:`lfd_ds.ds.mixture.fit_mixture`). scikit-learn's ``GaussianMixture`` clusters the
    features ``[x, beta * s * x_dot / |x_dot|]``: positions plus the velocity *direction*,
    scaled by ``beta`` times the data's spread ``s`` (RMS distance to the mean). As in
    PC-GMM [2]_, segments of a motion that pass close to each other in different
@@ -18,8 +18,8 @@ systems jointly with a non-convex solver):
    ``covariance_scale`` before they become mixing weights.
 2. **The Lyapunov matrix** (:func:`lfd_ds.ds.lyapunov.learn_lyapunov_matrix`): ``P = I``
    (the SEDS conditions) or P fitted to the demonstrated directions (a convex program).
-3. **The linear systems** (:func:`fit_linear_systems`): one convex program (cvxpy +
-   Clarabel) with gamma fixed,
+3. **The linear systems** (:func:`lfd_ds.ds.linear_systems.fit_linear_systems`): one convex
+   program (cvxpy + Clarabel) with gamma fixed,
 
    .. math::
 
@@ -35,6 +35,11 @@ systems jointly with a non-convex solver):
 ``V = (x - x*)^T P (x - x*)`` then decreases along every trajectory:
 ``dV/dt = sum_k gamma_k (x - x*)^T (A_k^T P + P A_k)(x - x*) <= -eps |x - x*|^2``, and
 :func:`~lfd_ds.ds.certificate.check_stability` checks it before ``fit`` returns.
+
+Model files: :meth:`SEDS.to_state` and :meth:`SEDS.from_state` own their content,
+:meth:`SEDS.save` certifies the model and writes it (the bytes are
+:mod:`lfd_ds.ds.model_io`'s), :func:`lfd_ds.ds.files.load_model` reads it back and
+re-certifies it.
 
 Design notes (LASA benchmark, ``lfd-ds bench lasa``, seed 0; mean test RMSE in mm/s /
 mean test DTWD in mm, defaults 4.59 / 1491). Each line changes one default:
@@ -58,206 +63,38 @@ References
 
 from __future__ import annotations
 
-import functools
 import os
 import time
+from collections.abc import Mapping
+from pathlib import Path
 
 import numpy as np
 import numpy.typing as npt
 from sklearn.base import BaseEstimator
+from sklearn.exceptions import NotFittedError
+from threadpoolctl import threadpool_limits
 
-from lfd_ds.errors import ConfigError, DataError, SolverError, StabilityError
+from lfd_ds._io import to_jsonable
+from lfd_ds.data.demos import MIN_SAMPLES as DEMO_MIN_SAMPLES
+from lfd_ds.data.demos import Demonstration, DemoSet
+from lfd_ds.ds import certificate
+from lfd_ds.ds.certificate import StabilityReport
 from lfd_ds.ds.gmm_ds import GMMDS
-from lfd_ds.ds.lyapunov import learn_lyapunov_matrix, solve_checked
+from lfd_ds.ds.linear_systems import fit_linear_systems
+from lfd_ds.ds.lyapunov import learn_lyapunov_matrix
+from lfd_ds.ds.mixture import fit_mixture, mixture_features, mixture_from_arrays
+from lfd_ds.ds.model_io import write_model_file
+from lfd_ds.errors import ConfigError, DataError, StabilityError
 
-__all__ = ["SEDS", "mixture_features", "fit_mixture", "fit_linear_systems"]
+__all__ = ["SEDS", "MODEL_TYPE", "mixture_features", "fit_mixture", "fit_linear_systems"]
+
+#: ``model_type`` of SEDS model files.
+MODEL_TYPE = "SEDS"
 
 FEATURES = ("position_direction", "position")
 _LEARNED = ("gmm_", "ds_", "priors_", "means_", "covariances_", "A_", "b_", "P_", "attractor_",
             "n_components_", "training_", "fit_info_", "stability_report_")
 MIN_SAMPLES = 10
-
-
-# -- stage 1: the mixture -------------------------------------------------------------------------
-
-
-def mixture_features(X: np.ndarray, X_dot: np.ndarray, features: str = "position_direction",
-                     direction_scale: float = 0.5) -> tuple[np.ndarray, float]:
-    """The vectors the Gaussian mixture clusters.
-
-    Parameters
-    ----------
-    X, X_dot : ndarray, shape (N, d)
-    features : {"position_direction", "position"}
-    direction_scale : float
-        beta: weight of the unit velocity direction relative to the positional spread.
-
-    Returns
-    -------
-    Z : ndarray, shape (N, d) or (N, 2d)
-        ``X`` or ``[X, beta * s * X_dot / |X_dot|]`` (zero direction where the speed is 0).
-    spread : float
-        s, the RMS distance of the positions to their mean (position units).
-    """
-    spread = float(np.sqrt(np.sum(np.var(X, axis=0))))
-    spread = spread if spread > 0 else 1.0
-    if features == "position":
-        return X, spread
-    speed = np.linalg.norm(X_dot, axis=1, keepdims=True)
-    moving = speed > 1e-9 * max(float(speed.max()), 1e-300)
-    U = np.where(moving, X_dot / np.where(moving, speed, 1.0), 0.0)
-    return np.hstack([X, direction_scale * spread * U]), spread
-
-
-def fit_mixture(Z: np.ndarray, n_components, k_range: tuple[int, int], reg_covar: float,
-                random_state: int | None, max_samples: int = 1000, patience: int = 3):
-    """Gaussian mixture with K fixed or chosen by BIC over ``k_range`` (inclusive).
-
-    Parameters
-    ----------
-    Z : ndarray, shape (N, D)
-        Features (see :func:`mixture_features`).
-    n_components : int or "bic"
-    k_range : (int, int)
-        Smallest and largest K tried by the BIC sweep; capped at N // 10.
-    reg_covar : float
-        Added to the covariance diagonals (absolute, feature units squared).
-    random_state : int or None
-        Seeds the subsample and every EM run.
-    max_samples : int
-        EM runs on at most this many samples (a seeded random subset).
-    patience : int
-        The sweep stops once K exceeds the best K so far by this much (BIC curves of
-        these data are unimodal in practice, so the rest of the range is not needed).
-
-    Returns
-    -------
-    gmm : sklearn.mixture.GaussianMixture
-    bic : list of (int, float)
-        The BIC table (K, BIC) on the subsample; one row when K is fixed.
-    n_used : int
-        Samples EM saw.
-    """
-    from sklearn.mixture import GaussianMixture
-
-    rng = np.random.default_rng(random_state)
-    Zs = Z
-    if len(Z) > max_samples:
-        Zs = Z[np.sort(rng.choice(len(Z), max_samples, replace=False))]
-    seed = int(rng.integers(2**31 - 1))
-
-    def fit(k: int) -> GaussianMixture:
-        return GaussianMixture(k, covariance_type="full", reg_covar=reg_covar, max_iter=200, tol=1e-3,
-                               n_init=1, random_state=seed).fit(Zs)
-
-    if n_components != "bic":
-        gmm = fit(int(n_components))
-        return gmm, [(int(n_components), float(gmm.bic(Zs)))], len(Zs)
-    lo, hi = k_range
-    hi = max(lo, min(hi, len(Zs) // 10))
-    best, table = None, []
-    for k in range(lo, hi + 1):
-        gmm = fit(k)
-        bic = float(gmm.bic(Zs))
-        table.append((k, bic))
-        if best is None or bic < best[0]:
-            best = (bic, gmm)
-        elif k - best[1].n_components >= patience:
-            break
-    return best[1], table, len(Zs)
-
-
-# -- stage 3: the linear systems ------------------------------------------------------------------
-
-
-@functools.lru_cache(maxsize=64)
-def _linear_systems_program(K: int, d: int, solver: str = "CLARABEL"):
-    """The compiled-once parametric program for (K, d): returns (problem, W, params)."""
-    import cvxpy as cp
-
-    n = K * d
-    W = cp.Variable((n, d))                    # W[k d + j, i] = A_k[i, j]
-    R = cp.Parameter((n, n), name="R")
-    C = cp.Parameter((n, d), name="C")
-    P = cp.Parameter((d, d), name="P", symmetric=True)
-    eps = cp.Parameter(nonneg=True, name="epsilon")
-    cons = []
-    for k in range(K):
-        A = W[k * d:(k + 1) * d, :].T
-        S = A.T @ P + P @ A
-        cons.append(0.5 * (S + S.T) << -eps * np.eye(d))
-    problem = cp.Problem(cp.Minimize(cp.sum_squares(R @ W - C)), cons)
-    # Solve a dummy instance once, so that every real solve takes the same (parametric)
-    # code path: the first solve of a fresh problem canonicalises differently, which moved
-    # the solution by ~1e-8 and made two fits with the same seed differ.
-    R.value, C.value, P.value, eps.value = np.eye(n), np.zeros((n, d)), np.eye(d), 1e-3
-    problem.solve(solver=solver)
-    return problem, W, {"R": R, "C": C, "P": P, "epsilon": eps}
-
-
-def fit_linear_systems(gamma: np.ndarray, X: np.ndarray, X_dot: np.ndarray, attractor: np.ndarray,
-                       P: np.ndarray, epsilon: float = 1e-3, ridge: float = 1e-6,
-                       solver: str = "CLARABEL",
-                       solver_options: dict | None = None) -> tuple[np.ndarray, dict]:
-    """Stage 2 of SEDS/LPV-DS: the stable linear systems for fixed mixing weights.
-
-    Parameters
-    ----------
-    gamma : ndarray, shape (N, K)
-        Mixing weights of the samples.
-    X, X_dot : ndarray, shape (N, d)
-        Positions and velocities.
-    attractor : ndarray, shape (d,)
-    P : ndarray, shape (d, d)
-        Lyapunov matrix (symmetric positive definite).
-    epsilon : float
-        Margin: ``A_k^T P + P A_k <= -epsilon I`` (1/s when P is dimensionless).
-    ridge : float
-        lambda, relative to the mean squared feature: a tie-breaker for components with
-        little data (keeps the program strictly convex, so the solution is unique).
-    solver : str
-    solver_options : dict, optional
-
-    Returns
-    -------
-    A : ndarray, shape (K, d, d)
-    info : dict
-        ``status``, ``solve_time_s`` (compilation of a new (K, d) included),
-        ``objective`` (weighted mean squared error relative to the mean squared speed),
-        ``max_lmi_eigenvalue`` (largest eigenvalue of any ``A_k^T P + P A_k``).
-
-    Raises
-    ------
-    SolverError
-        With the solver status if the program is not solved to optimality, or if it is
-        only ``optimal_inaccurate`` and a component misses half the margin.
-    """
-    N, K = gamma.shape
-    d = X.shape[1]
-    D = X - attractor
-    Phi = (gamma[:, :, None] * D[:, None, :]).reshape(N, K * d)
-    vscale = float(np.sqrt(np.mean(np.sum(X_dot**2, axis=1))))
-    norm = 1.0 / (np.sqrt(N) * vscale)
-    lam = ridge * N * float(np.mean(Phi**2))  # relative to the mean diagonal of Phi^T Phi
-    Phi_a = np.vstack([Phi * norm, np.sqrt(lam) * norm * np.eye(K * d)])
-    Y_a = np.vstack([X_dot * norm, np.zeros((K * d, d))])
-    Q, R = np.linalg.qr(Phi_a)
-    problem, W, par = _linear_systems_program(K, d, solver)
-    par["R"].value = R
-    par["C"].value = Q.T @ Y_a
-    par["P"].value = 0.5 * (P + P.T)
-    par["epsilon"].value = float(epsilon)
-    status, seconds = solve_checked(problem, f"linear-systems program (K={K}, d={d})", solver, solver_options)
-    Wv = np.asarray(W.value, float)
-    A = np.stack([Wv[k * d:(k + 1) * d, :].T for k in range(K)])
-    lmi = max(float(np.linalg.eigvalsh(a.T @ P + P @ a).max()) for a in A)
-    if status != "optimal" and lmi > -0.5 * epsilon:
-        raise SolverError(f"linear-systems program (K={K}, d={d}): inaccurate solution misses the "
-                          f"stability margin (largest eigenvalue {lmi:.3g} > {-0.5 * epsilon:.3g})",
-                          status=status, solver=solver)
-    resid = float(np.sum(Y_a**2) - np.sum((Q.T @ Y_a) ** 2))
-    return A, {"status": status, "solve_time_s": seconds,
-               "objective": float(problem.value) + max(resid, 0.0), "max_lmi_eigenvalue": lmi}
 
 
 # -- the estimator --------------------------------------------------------------------------------
@@ -308,7 +145,7 @@ class SEDS(BaseEstimator):
     n_components_range : (int, int), default (1, 12)
         Bounds (inclusive) of the BIC sweep.
     features : {"position_direction", "position"}, default "position_direction"
-        What the mixture clusters (see :func:`mixture_features`).
+        What the mixture clusters (see :func:`~lfd_ds.ds.mixture.mixture_features`).
     direction_scale : float, default 0.5
         beta, the weight of the velocity direction in the features.
     reg_covar : float, default 1e-2
@@ -324,7 +161,8 @@ class SEDS(BaseEstimator):
     epsilon : float, default 1e-3
         Stability margin (1/s): ``A_k^T P + P A_k <= -epsilon I``.
     ridge : float, default 1e-6
-        Relative ridge on the A_k (a tie-breaker, see :func:`fit_linear_systems`).
+        Relative ridge on the A_k (a tie-breaker, see
+        :func:`~lfd_ds.ds.linear_systems.fit_linear_systems`).
     max_gmm_samples : int, default 1000
         EM (and BIC) run on at most this many samples; stage 3 uses every sample.
     max_speed : float, optional
@@ -452,16 +290,12 @@ class SEDS(BaseEstimator):
             If the fitted field fails its certificate; the estimator is then left unfitted
             (the failing field is in the error's ``field`` attribute, for diagnosis only).
         """
-        from threadpoolctl import threadpool_limits
-
         # Every step works on small matrices: extra BLAS/OpenMP threads only contend for
         # the cores (k-means inside GaussianMixture ran 10-20x slower on 2 busy cores).
         with threadpool_limits(limits=1):
             return self._fit(X, X_dot, attractor, starts, metadata)
 
     def _fit(self, X, X_dot, attractor, starts, metadata) -> SEDS:
-        from lfd_ds.ds.certificate import check_stability
-
         t_start = time.perf_counter()
         X, X_dot, att = _validate(X, X_dot, attractor)
         N, d = X.shape
@@ -502,7 +336,7 @@ class SEDS(BaseEstimator):
         }
         # the certificate: fit never returns an uncertified model
         t4 = time.perf_counter()
-        report = check_stability(self, random_state=rs)
+        report = certificate.check_stability(self, random_state=rs)
         t5 = time.perf_counter()
         self.fit_info_["timings_s"].update(certificate=t5 - t4, total=t5 - t_start)
         self.stability_report_ = report
@@ -543,8 +377,6 @@ class SEDS(BaseEstimator):
         DataError
             If the demonstrations have zero velocities or do not end at a common attractor.
         """
-        from lfd_ds.data.demos import DemoSet
-
         if not isinstance(demos, DemoSet):
             raise DataError(f"demos: expected a DemoSet, found {type(demos).__name__}")
         demos.check_velocities()
@@ -571,8 +403,6 @@ class SEDS(BaseEstimator):
     def _fitted(self) -> GMMDS:
         ds = getattr(self, "ds_", None)
         if ds is None:
-            from sklearn.exceptions import NotFittedError
-
             raise NotFittedError("this SEDS model is not fitted yet: call fit or fit_demos first")
         return ds
 
@@ -600,20 +430,162 @@ class SEDS(BaseEstimator):
         """Mixing weights gamma_k(X), shape (N, K)."""
         return self._fitted().posteriors(X)
 
-    def save(self, path) -> os.PathLike:
-        """Write the model file (JSON, see :mod:`lfd_ds.ds.model_io`); refuses an uncertified model."""
-        from lfd_ds.ds.model_io import save_model
+    def check_stability(self, **options) -> StabilityReport:
+        """Run the Lyapunov certificate on this fitted model.
 
-        return save_model(self, path)
+        Parameters
+        ----------
+        **options
+            Keyword arguments of :func:`~lfd_ds.ds.certificate.check_stability`
+            (``random_state`` defaults to 0 there, not to the model's seed).
+
+        Returns
+        -------
+        StabilityReport
+            Not stored on the model (``stability_report_`` keeps the one from ``fit``).
+        """
+        return certificate.check_stability(self, **options)
+
+    # -- model files ---------------------------------------------------------------------------
+    def to_state(self) -> dict:
+        """Everything a model file holds about this fitted model, as plain JSON types.
+
+        Returns
+        -------
+        dict
+            In file order: ``dim``, ``n_components``, ``ds`` (the field's arrays: attractor
+            (d,), priors (K,), means (K, d), covariances (K, d, d), A (K, d, d), b (K, d),
+            P (d, d), max_speed), ``hyperparameters`` (:meth:`get_params`),
+            ``feature_mixture`` (features, weights, means, covariances of ``gmm_``, or None),
+            ``training`` and ``fit_info``. The layout is that of
+            :mod:`lfd_ds.ds.model_io`; :meth:`from_state` inverts it exactly.
+
+        Raises
+        ------
+        DataError
+            If the model is not fitted.
+        """
+        ds = getattr(self, "ds_", None)
+        if ds is None:
+            raise DataError("to_state: expected a fitted model (call fit or fit_demos first)")
+        gmm = getattr(self, "gmm_", None)
+        feature = None
+        if gmm is not None:
+            feature = {"features": self.features, "weights": gmm.weights_, "means": gmm.means_,
+                       "covariances": gmm.covariances_}
+        params = self.get_params(deep=False)
+        if not isinstance(params.get("lyapunov"), str):
+            params["lyapunov"] = np.asarray(params["lyapunov"], float)
+        return to_jsonable({
+            "dim": ds.dim, "n_components": ds.n_components,
+            "ds": {"attractor": ds.attractor, "priors": ds.priors, "means": ds.means,
+                   "covariances": ds.covariances, "A": ds.A, "b": ds.b, "P": ds.P, "max_speed": ds.max_speed},
+            "hyperparameters": params, "feature_mixture": feature,
+            "training": getattr(self, "training_", {}), "fit_info": getattr(self, "fit_info_", {}),
+        })
+
+    @classmethod
+    def from_state(cls, state: Mapping) -> SEDS:
+        """Rebuild a fitted estimator from :meth:`to_state`'s dict (or a whole model file's).
+
+        The certificate is not run here (see :func:`~lfd_ds.ds.files.load_model`), so the
+        result has no ``stability_report_``.
+
+        Parameters
+        ----------
+        state : mapping
+            The fields of :meth:`to_state`; other keys (a file's header) are ignored.
+            Unknown hyper-parameters are ignored too (files of other versions).
+
+        Returns
+        -------
+        SEDS
+            Fitted: ``model(X)``, ``A_``, ``gmm_`` (None without a feature mixture), ...
+
+        Raises
+        ------
+        DataError
+            Naming the missing or malformed field (arrays of the wrong shape, covariances
+            not positive definite, ``dim`` or ``n_components`` not matching the arrays).
+        """
+        try:
+            return cls._from_state(state)
+        except DataError:
+            raise
+        except (ValueError, TypeError, KeyError, AttributeError, np.linalg.LinAlgError) as exc:
+            raise DataError(f"SEDS state: expected the fields written by to_state, found "
+                            f"{type(exc).__name__}: {' '.join(str(exc).split())}") from exc
+
+    @classmethod
+    def _from_state(cls, state: Mapping) -> SEDS:
+        def mapping(key):
+            val = state.get(key)
+            if not isinstance(val, Mapping):
+                found = "none" if val is None else type(val).__name__
+                raise DataError(f"expected a field {key!r} holding a mapping, found {found}")
+            return val
+
+        if not isinstance(state, Mapping):
+            raise DataError(f"SEDS state: expected a mapping, found {type(state).__name__}")
+        dsd = mapping("ds")
+        missing = [k for k in ("attractor", "priors", "means", "covariances", "A", "b", "P")
+                   if dsd.get(k) is None]
+        if missing:
+            raise DataError(f"ds is missing {missing}")
+        ds = GMMDS(dsd["priors"], dsd["means"], dsd["covariances"], dsd["A"], dsd["b"], dsd["attractor"],
+                   dsd["P"], dsd.get("max_speed"))
+        if state.get("dim") != ds.dim or state.get("n_components") != ds.n_components:
+            raise DataError(f"dim/n_components ({state.get('dim')}, {state.get('n_components')}) do not "
+                            f"match the arrays ({ds.dim}, {ds.n_components})")
+        params = mapping("hyperparameters")
+        model = cls()
+        known = model.get_params(deep=False)
+        model.set_params(**{k: (tuple(v) if k == "n_components_range" else v)
+                            for k, v in params.items() if k in known})
+        feature = state.get("feature_mixture")
+        model.gmm_ = (mixture_from_arrays(feature["weights"], feature["means"], feature["covariances"])
+                      if feature else None)
+        model.ds_ = ds
+        model._set_learned()
+        model.training_ = dict(state.get("training") or {})
+        model.fit_info_ = dict(state.get("fit_info") or {})
+        return model
+
+    def save(self, path: str | os.PathLike) -> Path:
+        """Certify the model and write its file atomically (:mod:`lfd_ds.ds.model_io`).
+
+        The model's ``stability_report_`` is reused when it still holds for exactly this
+        field and these check options (a model straight from ``fit`` or ``load_model``,
+        see :func:`~lfd_ds.ds.certificate.current_report`); otherwise the certificate is
+        run again (with ``random_state``) and becomes ``stability_report_``.
+        :func:`lfd_ds.ds.files.save_model` is the same for any model type.
+
+        Returns
+        -------
+        Path
+
+        Raises
+        ------
+        DataError
+            If the model is not fitted.
+        StabilityError
+            If the model fails its certificate (nothing is written).
+        """
+        if getattr(self, "ds_", None) is None:
+            raise DataError("save: expected a fitted model (call fit or fit_demos first)")
+        report = certificate.current_report(self, random_state=self.random_state)
+        if not report.certified:
+            raise StabilityError(f"refusing to save a model that fails its certificate: {report.failures()}",
+                                 report=report)
+        self.stability_report_ = report
+        return write_model_file(path, MODEL_TYPE, {**self.to_state(), "certificate": report.to_dict()})
 
 
 def _trim_start(demo, speed: float):
     """``demo`` without its leading samples slower than ``speed`` (at least 5 samples kept)."""
-    from lfd_ds.data.demos import MIN_SAMPLES, Demonstration
-
     moving = np.flatnonzero(np.linalg.norm(demo.velocities, axis=1) > speed)
     first = int(moving[0]) if len(moving) else demo.n_samples
-    first = min(first, demo.n_samples - MIN_SAMPLES)
+    first = min(first, demo.n_samples - DEMO_MIN_SAMPLES)
     if first <= 0:
         return demo
     cut = slice(first, None)

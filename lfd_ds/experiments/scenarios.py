@@ -37,10 +37,10 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from lfd_ds.errors import ConfigError
 from lfd_ds.actors.disturbances import DisturbanceSchedule, Impact, Vibration
-from lfd_ds.robots.ft_sensor import FTSensorModel
 from lfd_ds.actors.person import PersonParams
+from lfd_ds.errors import ConfigError
+from lfd_ds.robots.ft_sensor import FTSensorModel
 
 __all__ = [
     "DisturbanceSpec",

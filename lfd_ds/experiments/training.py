@@ -15,6 +15,12 @@ from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
 
+from lfd_ds._io import data_dir
+from lfd_ds.data.demos import load_demos
+from lfd_ds.ds import SEDS, load_model, plot_field
+from lfd_ds.errors import DataError
+from lfd_ds.plotting import pyplot, save_figure
+
 __all__ = ["TrainResult", "default_demos_path", "fit_task", "train_task", "ensure_models"]
 
 
@@ -38,7 +44,6 @@ class TrainResult:
 
 def default_demos_path(name: str) -> Path:
     """``demos/<name>.npz`` in the shipped data folder (see :func:`lfd_ds._io.data_dir`)."""
-    from lfd_ds._io import data_dir
 
     return data_dir("demos") / f"{name}.npz"
 
@@ -53,9 +58,6 @@ def fit_task(name: str, demos_path: str | os.PathLike | None = None, seed: int =
     StabilityError
         If the learned DS fails its certificate (nothing is returned).
     """
-    from lfd_ds.data.demos import load_demos
-    from lfd_ds.ds.seds import SEDS
-    from lfd_ds.errors import DataError
 
     path = Path(demos_path) if demos_path is not None else default_demos_path(name)
     demos = load_demos(path)
@@ -67,8 +69,6 @@ def fit_task(name: str, demos_path: str | os.PathLike | None = None, seed: int =
 def train_task(name: str, out_dir: str | os.PathLike, demos_path: str | os.PathLike | None = None,
                seed: int = 0, plot: bool = True) -> TrainResult:
     """Fit, certify and save task ``name`` to ``<out_dir>/<name>.json`` (+ ``<name>.png``)."""
-    from lfd_ds.ds.plots import plot_field
-    from lfd_ds.plotting import pyplot, save_figure
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -98,7 +98,6 @@ def ensure_models(out_dir: str | os.PathLike, names: Iterable[str], seed: int = 
     dict
         task name -> fitted model (a DS).
     """
-    from lfd_ds.ds.model_io import load_model
 
     out = Path(out_dir)
     models = {}

@@ -27,6 +27,7 @@ from dataclasses import asdict, dataclass
 
 from lfd_ds.errors import ConfigError
 from lfd_ds.interaction import _tank
+from lfd_ds.interaction.detector import GuidanceDetector
 
 __all__ = [
     "predicted_detection_time",
@@ -256,7 +257,6 @@ class DetectorTuning:
 
     def detector(self, **options):
         """A :class:`~lfd_ds.interaction.detector.GuidanceDetector` with these parameters."""
-        from lfd_ds.interaction.detector import GuidanceDetector
 
         return GuidanceDetector(**{**self.kwargs(), **options})
 

@@ -1,1 +1,18 @@
-"""robots"""
+"""Robots: what a controller drives, behind one :class:`~lfd_ds.robots.base.Robot` protocol.
+
+The perfect-tracking :class:`~lfd_ds.robots.point.PointRobot` of the paper's simulations, the
+PyBullet :class:`~lfd_ds.robots.ur5.UR5Sim` with its kinematics, F/T sensor model and URDF
+asset, faults of the sensor reading (:class:`~lfd_ds.robots.faults.WrenchFaults`), the UR5's
+reachability check of a task, and the protocol's contract checker (:func:`check_robot`).
+"""
+
+from lfd_ds.robots.base import Observation, Robot, RobotStatus, SimulatedRobot
+from lfd_ds.robots.check import check_robot
+from lfd_ds.robots.faults import WrenchFaults
+from lfd_ds.robots.ft_sensor import FTSensorModel
+from lfd_ds.robots.point import PointRobot
+from lfd_ds.robots.reach import check_reachable
+from lfd_ds.robots.ur5 import HOME_Q, TOOL_DOWN, UR5Sim
+
+__all__ = ["Observation", "Robot", "RobotStatus", "SimulatedRobot", "check_robot", "WrenchFaults",
+           "FTSensorModel", "PointRobot", "check_reachable", "HOME_Q", "TOOL_DOWN", "UR5Sim"]

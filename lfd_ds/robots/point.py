@@ -1,23 +1,24 @@
-"""A perfect-tracking point robot (``x' = x_d'``) and a closed-loop rollout helper.
+"""A perfect-tracking point robot (``x' = x_d'``) of any dimension.
 
 The paper's simulations (Section 5, Appendix A.5) assume a velocity-controlled robot that
-tracks the desired velocity perfectly. :func:`rollout` closes the loop: at every tick the
-external force is evaluated from the robot's state (a simulated human reacts to the robot),
-measured, and given to the controller, whose command moves the robot.
+tracks the desired velocity perfectly. :class:`PointRobot` is that robot, behind the
+:class:`~lfd_ds.robots.base.SimulatedRobot` protocol: its "F/T sensor" is ideal and reads the
+external force applied with :meth:`PointRobot.apply_external_force`.
+:func:`lfd_ds.experiments.rollout.rollout` closes the loop around it.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from collections.abc import Callable
 
 import numpy as np
 import numpy.typing as npt
 
-from lfd_ds.errors import ConfigError, DataError
+from lfd_ds.errors import ConfigError, DataError, LfdDsError
+from lfd_ds.robots.base import Observation, RobotStatus
 
-__all__ = ["PointRobot", "Rollout", "rollout"]
+__all__ = ["PointRobot"]
 
 
 class PointRobot:
@@ -34,7 +35,9 @@ class PointRobot:
     -----
     ``velocity`` is the last command (what a perfect velocity controller realises), so it is
     the measured robot velocity ``x_r'`` of the next tick. A non-finite command is refused
-    with :class:`~lfd_ds.errors.DataError`: controllers must never send one.
+    with :class:`~lfd_ds.errors.DataError`: controllers must never send one. The external
+    force (:meth:`apply_external_force`) is reported, unfiltered, as the observation's wrench
+    (d force components); a callable force is evaluated at the time of the observation.
     """
 
     def __init__(self, x0: npt.ArrayLike, dt: float):
@@ -45,26 +48,96 @@ class PointRobot:
             raise ConfigError(f"dt: expected a positive period (s), found {dt!r}")
         self._x0 = x0
         self._dt = float(dt)
+        self._force: np.ndarray | Callable | None = None
+        self._closed = False
         self.reset()
 
-    def reset(self) -> None:
-        """Back to ``x0`` at rest, t = 0."""
-        self._x = self._x0.copy()
+    # -- the Robot protocol ------------------------------------------------------------------
+    def reset(self, *, position: npt.ArrayLike | None = None, orientation=None,
+              seed: int | None = None) -> Observation:
+        """Back to ``x0`` (or ``position``) at rest, t = 0, no external force.
+
+        ``orientation`` and ``seed`` are accepted for the protocol and ignored (nothing rotates
+        or is random here).
+        """
+        self._check_open()
+        if position is not None:
+            x = np.array(position, dtype=float).reshape(-1)
+            if x.shape != self._x0.shape or not np.all(np.isfinite(x)):
+                raise ConfigError(f"position: expected {self._x0.shape[0]} finite coordinates, found "
+                                  f"{np.asarray(position).tolist()}")
+            self._x = x
+        else:
+            self._x = self._x0.copy()
         self._v = np.zeros_like(self._x0)
         self._k = 0
+        self._force = None
+        self._status = RobotStatus.OK
+        return self.observe()
 
-    def step(self, velocity: npt.ArrayLike) -> np.ndarray:
-        """Apply a velocity command for one period; returns the new position (m), shape (d,)."""
+    def step(self, velocity: npt.ArrayLike) -> Observation:
+        """Apply a velocity command for one period; returns the observation at the period's end."""
+        self._check_open()
         v = np.asarray(velocity, dtype=float).reshape(-1)
         if v.shape != self._x.shape:
             raise DataError(f"velocity: expected shape {self._x.shape}, found {np.shape(velocity)}")
         if not np.all(np.isfinite(v)):
             raise DataError(f"velocity: expected a finite command, found {v.tolist()}")
+        if self._status is not RobotStatus.OK:
+            raise LfdDsError(f"PointRobot: the robot is {self._status.value}; reset() before commanding it")
         self._v = v.copy()
         self._x = self._x + v * self._dt
         self._k += 1
-        return self._x.copy()
+        return self.observe()
 
+    def stop(self) -> Observation:
+        """Zero velocity; :meth:`step` refuses commands until :meth:`reset`."""
+        self._check_open()
+        self._v = np.zeros_like(self._x)
+        self._status = RobotStatus.STOPPED
+        return self.observe()
+
+    def close(self) -> None:
+        """Nothing to release; later calls raise. Safe to call more than once."""
+        self._closed = True
+
+    def __enter__(self) -> PointRobot:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def apply_external_force(self, force: npt.ArrayLike | Callable[[float], npt.ArrayLike] | None) -> None:
+        """Set the external force (N) the ideal sensor reads: a (d,) vector, ``force(t)``, or None."""
+        self._check_open()
+        if force is None or callable(force):
+            self._force = force
+            return
+        f = np.array(force, dtype=float).reshape(-1)
+        if f.shape != self._x.shape:
+            raise DataError(f"external force: expected shape {self._x.shape}, found {np.shape(force)}")
+        self._force = f
+
+    def observe(self) -> Observation:
+        """The current state as an :class:`~lfd_ds.robots.base.Observation`."""
+        d = self._x.shape[0]
+        f = self._force
+        if f is None:
+            wrench = np.zeros(d)
+        elif callable(f):
+            wrench = np.asarray(f(self.t), dtype=float).reshape(-1)
+        else:
+            wrench = f.copy()
+        return Observation(time=self.t, joint_positions=np.zeros(0), joint_velocities=np.zeros(0),
+                           ee_position=self._x.copy(), ee_velocity=self._v.copy(),
+                           ee_orientation=np.array([0.0, 0.0, 0.0, 1.0]), ee_angular_velocity=np.zeros(3),
+                           wrench=wrench, status=self._status)
+
+    def _check_open(self) -> None:
+        if self._closed:
+            raise LfdDsError("PointRobot: the robot is closed")
+
+    # -- state ---------------------------------------------------------------------------
     @property
     def position(self) -> np.ndarray:
         """Position (m), shape (d,)."""
@@ -90,105 +163,7 @@ class PointRobot:
         """Dimension d."""
         return self._x.shape[0]
 
-
-@dataclass(frozen=True)
-class Rollout:
-    """Arrays of a closed-loop run, one row per tick k at time ``t[k] = k dt``.
-
-    Row k holds the state measured at ``t[k]`` (``x``, ``x_dot`` = measured velocity, the
-    external ``force``) and what the controller made of it (``h``, ``energy``, the velocities).
-
-    Attributes
-    ----------
-    t : ndarray, shape (T,)
-    x, x_dot, force : ndarray, shape (T, d)
-        Position (m), measured velocity (m/s), external force at the sensor (N).
-    desired_velocity, task_velocity, admittance_velocity : ndarray, shape (T, d)
-        ``x_d'``, ``x_t'``, ``x_a'`` (m/s).
-    h, energy : ndarray, shape (T,)
-        Human-interaction ratio and tank energy (J); NaN when the controller has none.
-    extra : dict of str to ndarray
-        Anything recorded through ``record``.
-    """
-
-    t: np.ndarray
-    x: np.ndarray
-    x_dot: np.ndarray
-    force: np.ndarray
-    desired_velocity: np.ndarray
-    task_velocity: np.ndarray
-    admittance_velocity: np.ndarray
-    h: np.ndarray
-    energy: np.ndarray
-    extra: dict = field(default_factory=dict)
-
     @property
-    def dt(self) -> float:
-        """Control period (s)."""
-        return float(self.t[1] - self.t[0]) if self.t.size > 1 else math.nan
-
-
-def rollout(controller, robot: PointRobot, force: Callable, duration: float, *,
-            record: Mapping[str, Callable] | None = None) -> Rollout:
-    """Run ``controller`` on ``robot`` for ``duration`` seconds under an external force.
-
-    At tick k (time ``k dt``): read ``x`` and ``x_r'`` from the robot, evaluate
-    ``F = force(t, x, x_r')`` (a :class:`~lfd_ds.actors.signals.Signal` or any callable), call
-    ``controller.step(x, F, x_r')`` and send the command to the robot.
-
-    Parameters
-    ----------
-    controller : object with ``step(x, force, x_dot_real) -> x_dot``
-        E.g. :class:`~lfd_ds.interaction.controller.MotionComplianceController`. It is used
-        as is (not reset).
-    robot : PointRobot
-        Used from its current state.
-    force : callable ``(t, x, x_dot) -> (d,)``
-        External force at the sensor (N).
-    duration : float
-        Seconds; ``round(duration / dt)`` ticks.
-    record : mapping of str to callable, optional
-        ``name -> fn(controller)`` evaluated after every tick, stored in ``extra[name]``.
-
-    Returns
-    -------
-    Rollout
-    """
-    dt = robot.dt
-    T = int(round(duration / dt))
-    if T < 1:
-        raise ConfigError(f"duration: expected at least one period ({dt} s), found {duration!r}")
-    d = robot.dim
-    out = {k: np.empty((T, d)) for k in ("x", "x_dot", "force", "xd", "xt", "xa")}
-    h = np.full(T, np.nan)
-    energy = np.full(T, np.nan)
-    extra_fns = dict(record or {})
-    extra: dict[str, list] = {k: [] for k in extra_fns}
-    t0 = robot.t
-    has_parts = all(hasattr(controller, a) for a in ("task_velocity", "admittance_velocity"))
-    for k in range(T):
-        t = t0 + k * dt
-        x = robot.position
-        v = robot.velocity
-        f = np.asarray(force(t, x, v), dtype=float).reshape(-1)
-        if f.shape != (d,):
-            raise DataError(f"force(t, x, x_dot): expected shape ({d},), found {f.shape}")
-        xd = controller.step(x, f, v)
-        robot.step(xd)
-        out["x"][k] = x
-        out["x_dot"][k] = v
-        out["force"][k] = f
-        out["xd"][k] = xd
-        if has_parts:
-            out["xt"][k] = controller.task_velocity
-            out["xa"][k] = controller.admittance_velocity
-        h[k] = getattr(controller, "h", math.nan)
-        energy[k] = getattr(controller, "energy", math.nan)
-        for name, fn in extra_fns.items():
-            extra[name].append(np.asarray(fn(controller)))
-    if not has_parts:
-        out["xt"][:] = np.nan
-        out["xa"][:] = np.nan
-    return Rollout(t=t0 + np.arange(T) * dt, x=out["x"], x_dot=out["x_dot"], force=out["force"],
-                   desired_velocity=out["xd"], task_velocity=out["xt"], admittance_velocity=out["xa"],
-                   h=h, energy=energy, extra={k: np.array(v) for k, v in extra.items()})
+    def status(self) -> RobotStatus:
+        """Safety state."""
+        return self._status

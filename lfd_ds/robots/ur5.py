@@ -35,7 +35,6 @@ import time
 import warnings
 import weakref
 from collections.abc import Callable
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -43,9 +42,10 @@ import numpy.typing as npt
 
 from lfd_ds.errors import ConfigError, DataError, LfdDsError, require
 from lfd_ds.robots import kinematics as K
+from lfd_ds.robots.base import Observation, RobotStatus
 from lfd_ds.robots.ft_sensor import GRAVITY, FTSensorModel, SensorChain, period_wrench
 
-__all__ = ["UR5Sim", "Observation", "HOME_Q", "TOOL_DOWN", "SEED_Q"]
+__all__ = ["UR5Sim", "HOME_Q", "TOOL_DOWN", "SEED_Q"]
 
 #: Joint angles of the elbow-up, wrist-down branch used to seed inverse kinematics (rad).
 SEED_Q = (math.pi / 2, -1.9, 1.9, -math.pi / 2, -math.pi / 2, 0.0)
@@ -57,50 +57,6 @@ TOOL_DOWN = (0.0, 1.0, 0.0, 0.0)
 
 _ARM_JOINTS = ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint",
                "wrist_1_joint", "wrist_2_joint", "wrist_3_joint")
-
-
-@dataclass(frozen=True, slots=True)
-class Observation:
-    """What the robot reports after a control tick (base frame, SI units).
-
-    Attributes
-    ----------
-    time : float
-        Simulation time (s) at the end of the tick.
-    joint_positions, joint_velocities : ndarray, shape (6,)
-        rad, rad/s.
-    ee_position, ee_velocity : ndarray, shape (3,)
-        TCP position (m) and linear velocity (m/s).
-    ee_orientation : ndarray, shape (4,)
-        TCP orientation quaternion (x, y, z, w).
-    ee_angular_velocity : ndarray, shape (3,)
-        rad/s.
-    wrench : ndarray, shape (6,)
-        External force (N) and moment about the TCP (N m) estimated from the wrist F/T
-        sensor, averaged over the last control period, gravity and inertia compensated.
-    min_singular_value : float
-        Smallest singular value of the TCP Jacobian at the last command (m or rad per rad).
-    """
-
-    time: float
-    joint_positions: np.ndarray
-    joint_velocities: np.ndarray
-    ee_position: np.ndarray
-    ee_velocity: np.ndarray
-    ee_orientation: np.ndarray
-    ee_angular_velocity: np.ndarray
-    wrench: np.ndarray
-    min_singular_value: float
-
-    @property
-    def force(self) -> np.ndarray:
-        """External force at the TCP (3,), N: the paper's F_e."""
-        return self.wrench[:3]
-
-    @property
-    def torque(self) -> np.ndarray:
-        """External moment about the TCP (3,), N m."""
-        return self.wrench[3:]
 
 
 def _has_display() -> bool:
@@ -232,6 +188,7 @@ class UR5Sim:
             raise LfdDsError("UR5Sim: could not connect to the PyBullet physics server")
         self._cid = cid
         self._finalizer = weakref.finalize(self, _disconnect, p, cid)
+        self._status = RobotStatus.OK
         self.realtime = self.gui if realtime is None else bool(realtime)
         try:
             self._load(urdf, solver_iterations, solver_residual_threshold)
@@ -333,15 +290,22 @@ class UR5Sim:
             raise LfdDsError("UR5Sim: the simulation is closed")
 
     # -- state ---------------------------------------------------------------------------
-    def reset(self, q: npt.ArrayLike | None = None, seed: int | None = None) -> Observation:
-        """Put the arm at rest at ``q`` (default :data:`HOME_Q`), clear forces, time and filters.
+    def reset(self, q: npt.ArrayLike | None = None, seed: int | None = None, *,
+              position: npt.ArrayLike | None = None, orientation: npt.ArrayLike | None = None) -> Observation:
+        """Put the arm at rest, clear forces, time and filters (the :class:`~lfd_ds.robots.base.Robot`
+        protocol's ``reset``).
 
         Parameters
         ----------
         q : array-like, shape (6,), optional
-            Joint angles (rad).
+            Joint angles (rad); default :data:`HOME_Q`.
         seed : int, optional
             Reseed the sensor noise (otherwise the stream continues).
+        position : array-like, shape (3,), optional
+            TCP position (m, base frame) instead of ``q``, reached by inverse kinematics from
+            :data:`SEED_Q` with the tool at ``orientation``.
+        orientation : array-like, shape (4,), optional
+            TCP orientation (x, y, z, w) for ``position``; default :data:`TOOL_DOWN`.
 
         Returns
         -------
@@ -349,6 +313,10 @@ class UR5Sim:
             At time 0; the wrench is the sensor chain's output for the tool at rest.
         """
         self._check_open()
+        if q is not None and position is not None:
+            raise ConfigError("reset: expected joint angles q or a TCP position, found both")
+        if position is not None:
+            q = self.inverse_kinematics(position, TOOL_DOWN if orientation is None else orientation)
         if seed is not None:
             self.seed = seed
             self._chain.rng = np.random.default_rng(seed)
@@ -356,7 +324,38 @@ class UR5Sim:
         self._force, self._force_fn = None, None
         self._t = 0.0
         self._wall0 = time.perf_counter()
+        self._status = RobotStatus.OK
         return self.set_joint_positions(HOME_Q if q is None else q)
+
+    def stop(self) -> Observation:
+        """Hold the arm still for one control period with zero velocity targets and report it
+        :data:`~lfd_ds.robots.base.RobotStatus.STOPPED`; :meth:`step` then refuses commands until
+        the next :meth:`reset`."""
+        self._check_open()
+        p, cid, rid = self._p, self._cid, self._rid
+        p.setJointMotorControlArray(rid, self._arm, p.VELOCITY_CONTROL, targetVelocities=[0.0] * 6,
+                                    forces=self._effort, physicsClientId=cid)
+        self.last_joint_velocity_command = np.zeros(6)
+        ls = self._simulate()
+        js = p.getJointStates(rid, self._arm, physicsClientId=cid)
+        self._status = RobotStatus.STOPPED
+        self._x_ref = np.array(ls[4])
+        return self._observation(js, ls, self._estimate_wrench(ls))
+
+    @property
+    def dt(self) -> float:
+        """Control period (s), the :class:`~lfd_ds.robots.base.Robot` protocol's ``dt``."""
+        return self.control_dt
+
+    @property
+    def dim(self) -> int:
+        """Dimension of the TCP position (3)."""
+        return 3
+
+    @property
+    def status(self) -> RobotStatus:
+        """Safety state reported with the observations."""
+        return self._status
 
     def set_joint_positions(self, q: npt.ArrayLike) -> Observation:
         """Teleport the arm to ``q`` (6,) rad at rest; the held pose becomes the new one."""
@@ -466,6 +465,8 @@ class UR5Sim:
             raise DataError(f"twist: expected shape (3,) or (6,), found {np.shape(twist)}")
         if not np.all(np.isfinite(cmd)):
             raise DataError(f"twist: expected finite values, found {cmd.tolist()}; nothing was sent")
+        if self._status is not RobotStatus.OK:
+            raise LfdDsError(f"UR5Sim: the robot is {self._status.value}; reset() before commanding it")
         t0 = time.perf_counter()
         qd = self._control(cmd)
         p, cid, rid = self._p, self._cid, self._rid
@@ -580,6 +581,7 @@ class UR5Sim:
             ee_angular_velocity=np.array(ls[7]) if len(ls) > 7 else np.zeros(3),
             wrench=wrench,
             min_singular_value=self._sigma,
+            status=self._status,
         )
 
     # -- pictures ------------------------------------------------------------------------

@@ -26,6 +26,7 @@ import importlib.util
 from dataclasses import dataclass, field
 from typing import Any
 
+from lfd_ds._version import __version__
 from lfd_ds.errors import ConfigError
 
 __all__ = ["FIGURES", "FigureResult", "available", "load", "merge_params"]
@@ -71,7 +72,6 @@ class FigureResult:
 
     def to_json(self) -> dict[str, Any]:
         """The JSON document written next to the PNG (no arrays)."""
-        from lfd_ds import __version__
 
         return {"figure": self.name, "title": self.title, "seed": self.seed, "lfd_ds_version": __version__,
                 "params": self.params, "numbers": self.numbers, "summary": list(self.summary)}

@@ -8,6 +8,10 @@ from pathlib import Path
 
 import numpy as np
 
+from lfd_ds._io import to_jsonable
+from lfd_ds.plotting import pyplot as _pyplot
+from lfd_ds.plotting import save_figure
+
 GUIDANCE_COLOR = "#2ca02c"     # green shade: intentional human force
 DISTURBANCE_COLOR = "#d62728"  # red shade: disturbances to reject
 FORCE_COLOR = "0.55"           # external force F_e
@@ -104,20 +108,17 @@ def tracking_error(t: np.ndarray, x: np.ndarray, x_clean: np.ndarray,
 
 def clean(obj):
     """Make ``obj`` JSON-safe: numpy scalars to Python, non-finite floats to None, 6 significant digits."""
-    from lfd_ds._io import to_jsonable
 
     return to_jsonable(obj, digits=6)
 
 
 def save(fig, path) -> Path:
     """Write ``fig`` atomically as PNG and close it."""
-    from lfd_ds.plotting import save_figure
 
     return save_figure(fig, path, dpi=130)
 
 
 def pyplot():
     """Headless matplotlib."""
-    from lfd_ds.plotting import pyplot as _pyplot
 
     return _pyplot()

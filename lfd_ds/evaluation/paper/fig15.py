@@ -16,10 +16,10 @@ import math
 
 import numpy as np
 
-from lfd_ds.interaction.detector import GuidanceDetector
-from lfd_ds.interaction.tuning import predicted_detection_time, step_detection_time
 from lfd_ds.evaluation.paper import FigureResult, merge_params
 from lfd_ds.evaluation.paper._common import clean, pyplot, save
+from lfd_ds.interaction.detector import GuidanceDetector
+from lfd_ds.interaction.tuning import predicted_detection_time, step_detection_time
 
 TITLE = "Tank energy over force magnitude and duration (the tank as a classifier)"
 

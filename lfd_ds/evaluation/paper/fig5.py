@@ -20,9 +20,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from lfd_ds.interaction.baselines import LowPassFilter
-from lfd_ds.interaction.detector import GuidanceDetector
-from lfd_ds.interaction.tuning import predicted_detection_time, predicted_release_time, step_detection_time
 from lfd_ds.actors.signals import Constant, GaussianNoise, ImpulseTrain, schedule
 from lfd_ds.evaluation.paper import FigureResult, merge_params
 from lfd_ds.evaluation.paper._common import (
@@ -39,6 +36,9 @@ from lfd_ds.evaluation.paper._common import (
     shade,
     style,
 )
+from lfd_ds.interaction.baselines import LowPassFilter
+from lfd_ds.interaction.detector import GuidanceDetector
+from lfd_ds.interaction.tuning import predicted_detection_time, predicted_release_time, step_detection_time
 
 TITLE = "Human-guidance detection vs. low-pass filters (noise, step, impulse train)"
 

@@ -16,13 +16,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from lfd_ds.ds.analytic import LinearDS
-from lfd_ds.interaction.admittance import Admittance
-from lfd_ds.interaction.controller import MotionComplianceController
-from lfd_ds.interaction.detector import GuidanceDetector
-from lfd_ds.interaction.tuning import predicted_release_time
-from lfd_ds.robots.point import PointRobot, rollout
 from lfd_ds.actors.signals import GaussianNoise, ImpulseTrain, PDHuman, Zero, schedule
+from lfd_ds.ds.analytic import LinearDS
 from lfd_ds.evaluation.paper import FigureResult, merge_params
 from lfd_ds.evaluation.paper._common import (
     FORCE_COLOR,
@@ -39,6 +34,12 @@ from lfd_ds.evaluation.paper._common import (
     style,
     tracking_error,
 )
+from lfd_ds.experiments.rollout import rollout
+from lfd_ds.interaction.admittance import Admittance
+from lfd_ds.interaction.controller import MotionComplianceController
+from lfd_ds.interaction.detector import GuidanceDetector
+from lfd_ds.interaction.tuning import predicted_release_time
+from lfd_ds.robots.point import PointRobot
 
 TITLE = "2-D interaction with the linear DS of eq. 44: tracking, guidance, return along the DS"
 

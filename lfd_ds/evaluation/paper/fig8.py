@@ -59,14 +59,8 @@ import math
 
 import numpy as np
 
-from lfd_ds.ds.analytic import PolarDS
-from lfd_ds.interaction.adaptation import TaskAdaptation
-from lfd_ds.interaction.admittance import Admittance
-from lfd_ds.interaction.controller import MotionComplianceController
-from lfd_ds.interaction.detector import GuidanceDetector
-from lfd_ds.interaction.impedance import FixedImpedance, FixedImpedanceController
-from lfd_ds.robots.point import PointRobot, Rollout, rollout
 from lfd_ds.actors.signals import VelocityTrackingHuman
+from lfd_ds.ds.analytic import PolarDS
 from lfd_ds.evaluation.paper import FigureResult, merge_params
 from lfd_ds.evaluation.paper._common import (
     FORCE_COLOR,
@@ -82,6 +76,13 @@ from lfd_ds.evaluation.paper._common import (
     save,
     style,
 )
+from lfd_ds.experiments.rollout import Rollout, rollout
+from lfd_ds.interaction.adaptation import TaskAdaptation
+from lfd_ds.interaction.admittance import Admittance
+from lfd_ds.interaction.controller import MotionComplianceController
+from lfd_ds.interaction.detector import GuidanceDetector
+from lfd_ds.interaction.impedance import FixedImpedance, FixedImpedanceController
+from lfd_ds.robots.point import PointRobot
 
 TITLE = "Task adaptation under detected human guidance (f2 -> f1) vs. fixed impedance"
 

@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from lfd_ds._io import atomic_write_text
 from lfd_ds.robots.kinematics import UR5_DH
 
 __all__ = ["generate", "TOOL", "LINKS", "main"]
@@ -227,8 +228,6 @@ def tcp_transform(skew: bool = False) -> np.ndarray:
 
 
 def main(argv=None) -> int:
-    from lfd_ds._io import atomic_write_text
-
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", default=str(Path(__file__).with_name("ur5.urdf")))
     parser.add_argument("--skew", action="store_true", help="write the skewed test variant")

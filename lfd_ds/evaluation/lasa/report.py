@@ -1,7 +1,10 @@
-"""Aggregation and outputs of the LASA benchmark (``results.json``, ``results.md``, ``grid.png``).
+"""Aggregation and outputs of the LASA benchmark: ``results.json``, ``results.md``, ``grid.png``, console.
 
-Private helper of :mod:`lfd_ds.evaluation.lasa`; the anchors are numbers quoted from their
-sources (see :data:`ANCHORS`), never re-computed here.
+:func:`summarize` turns the per-shape records of :mod:`lfd_ds.evaluation.lasa.runner` into
+the ``summary`` block (statistics, :data:`TARGETS`, environment, :data:`ANCHORS`);
+:func:`to_markdown`, :func:`format_summary` and :func:`render_grid` present it, and
+:func:`write_outputs` writes the files atomically. The anchors are numbers quoted from their
+sources, never re-computed here.
 """
 
 from __future__ import annotations
@@ -17,6 +20,13 @@ from pathlib import Path
 import numpy as np
 
 from lfd_ds._io import atomic_write_text, to_jsonable, write_json
+from lfd_ds.ds.plots import plot_field
+from lfd_ds.evaluation.lasa.learner import LearnerFactory
+from lfd_ds.plotting import pyplot, save_figure
+
+__all__ = ["TARGETS", "ANCHORS", "PER_SHAPE_METRICS", "PER_DEMO_METRICS", "UNITS", "LABELS", "jsonable",
+           "describe_learner", "summarize", "fmt", "fmt_k", "fmt_t", "to_markdown", "format_summary",
+           "field_samples", "render_grid", "write_outputs"]
 
 #: Targets of issue 3 (26 shapes, default settings).
 TARGETS: dict[str, dict] = {
@@ -81,7 +91,7 @@ TIMING_NOTE = ("fit time is the wall clock around fit() in the process that fits
                "time); run with --jobs 1 on a quiet machine for clean timing")
 
 
-def _jsonable(obj):
+def jsonable(obj):
     """JSON-safe metadata of unknown size (long sequences and large arrays summarised)."""
     return to_jsonable(obj, max_items=1000)
 
@@ -141,20 +151,19 @@ def _provenance(cls) -> dict:
 
 
 def describe_learner(probe, factory) -> dict:
-    from lfd_ds.evaluation.lasa import LearnerFactory
-
+    """The ``learner`` block of the summary: spec, class, parameters, overrides, source commit."""
     cls = type(probe)
     params = None
     if hasattr(probe, "get_params"):
         try:
-            params = _jsonable(probe.get_params(deep=False))
+            params = jsonable(probe.get_params(deep=False))
         except Exception:  # noqa: BLE001
             params = None
     is_factory = isinstance(factory, LearnerFactory)
     spec = factory.spec if is_factory else f"{getattr(factory, '__module__', '?')}:" \
                                                f"{getattr(factory, '__qualname__', repr(factory))}"
     return {"spec": spec, "class": f"{cls.__module__}.{cls.__qualname__}", "params": params,
-            "overrides": _jsonable(factory.params) if is_factory else None,
+            "overrides": jsonable(factory.params) if is_factory else None,
             "default_settings": bool(is_factory and spec == "lfd_ds.ds.seds:SEDS" and not factory.params),
             "source": _provenance(cls)}
 
@@ -328,28 +337,105 @@ def to_markdown(result) -> str:
     return "\n".join(lines) + "\n"
 
 
+
+def format_summary(result) -> str:
+    """The console summary: aggregates with anchors, per-shape table, targets."""
+    s = result.summary
+    L, env = s["learner"], s["environment"]
+    src = L["source"]
+    commit = (src.get("last_commit") or "?").split(" ")[0][:12]
+    out = [f"LASA benchmark: {s['n_shapes']} shape(s), learner {L['spec']} "
+           f"({'default settings' if L['default_settings'] else 'NON-default settings'}"
+           f"{', ' + str(L['overrides']) if L.get('overrides') else ''}), seed {s['seed']}, "
+           f"{env['jobs']} job(s) on {env['cpu_count']} CPUs, wall {s['wall_time_s']:.1f} s",
+           f"learner source: {src.get('file', '?')} @ {commit}"
+           f"{' + uncommitted changes' if src.get('uncommitted_changes') else ''}", ""]
+    seds, o3 = ANCHORS["seds_ds_opt"], ANCHORS["lpvds_o3_independent"]
+    head = f"{'metric':<14}{'split':<7}{'mean':>9}{'std':>9}{'median':>9}{'SEDS*':>9}{'LPV-O3*':>9}"
+    out += [head, "-" * len(head)]
+    for m in PER_SHAPE_METRICS + PER_DEMO_METRICS:
+        for split in ("train", "test"):
+            b = s[split]
+            dig = 3 if m == "edot" else 2
+            out.append(f"{LABELS[m] + ' [' + UNITS[m] + ']':<14}{split:<7}{fmt(b[m + '_mean'], dig):>9}"
+                       f"{fmt(b[m + '_std'], dig):>9}{fmt(b[m + '_median'], dig):>9}"
+                       f"{fmt(seds[split].get(m + '_mean'), dig):>9}"
+                       f"{fmt(o3[split].get(m + '_mean'), dig):>9}")
+    out += [f"K: mean {fmt(s['K_mean'])} ± {fmt(s['K_std'])}, median {fmt_k(s['K_median'])}, "
+            f"range {fmt_k(s['K_min'])}-{fmt_k(s['K_max'])}",
+            f"fit time [s]: median {fmt_t(s['fit_time_median_s'])}, mean {fmt_t(s['fit_time_mean_s'])}, "
+            f"max {fmt_t(s['fit_time_max_s'])} (process CPU median {fmt_t(s['fit_cpu_median_s'])})",
+            f"  note: {env['timing_note']}",
+            f"certified: {s['n_certified']}/{s['n_shapes']}"
+            + (f", {s['n_not_certified']} not certified" if s["n_not_certified"] else "")
+            + (f", {s['n_certificate_unknown']} without a certificate" if s["n_certificate_unknown"] else "")
+            + (f", {s['n_failed']} failed to fit" if s["n_failed"] else ""),
+            f"* quoted, not re-run: SEDS* = {seds['label']} (ds-opt artefact, 26 shapes x 10 reps); "
+            f"LPV-O3* = {o3['label']} (26 shapes x 2 reps)", ""]
+    head = (f"{'shape':<17}{'K':>4}{'fit s':>7}{'cert':>6}{'RMSE tr':>9}{'RMSE te':>9}{'edot te':>9}"
+            f"{'DTWD tr':>9}{'DTWD te':>9}{'SEA te':>9}{'Vrmse te':>9}")
+    out += [head, "-" * len(head)]
+    for r in result.records:
+        if r["status"] != "ok":
+            out.append(f"{r['shape']:<17}FAILED: {r['error'][:90]}")
+            continue
+        tr, te = r["train"], r["test"]
+        out.append(f"{r['shape']:<17}{fmt_k(r['K']):>4}{fmt_t(r['fit_time_s']):>7}{fmt(r['certified']):>6}"
+                   f"{fmt(tr['rmse']):>9}{fmt(te['rmse']):>9}{fmt(te['edot'], 3):>9}{fmt(tr['dtwd']):>9}"
+                   f"{fmt(te['dtwd']):>9}{fmt(te['sea']):>9}{fmt(te['vrmse']):>9}")
+    not_conv = sorted(set(s["train"]["rollouts_not_converged"]) | set(s["test"]["rollouts_not_converged"]))
+    if not_conv:
+        out.append(f"DTWD rollouts that hit the 3000-iteration limit: {', '.join(not_conv)}")
+    scope = "" if s["targets_apply"] else (f" (only {s['n_shapes']} of 26 shapes: indicative, "
+                                           f"the targets are on all 26)")
+    if not L["default_settings"]:
+        scope += " (non-default learner settings: the targets are for lfd_ds.SEDS defaults)"
+    out += ["", f"targets{scope}:"]
+    for t in s["targets"].values():
+        if t["op"] == "==":
+            val, thr = f"{s['n_certified']}/{s['n_shapes']}", ""
+        else:
+            shown = fmt_t(t["value"]) if t["unit"] == "s" else fmt(t["value"])
+            val, thr = f"{shown} {t['unit']}", f" {t['op']} {fmt(t['threshold'])} {t['unit']}"
+        verdict = "met" if t["met"] else "NOT met" + (f" ({t['reason']})" if t.get("reason") else "")
+        out.append(f"  {t['label'] + thr:<34}{val:>14}   {verdict}")
+    out.append(f"  {'all targets':<34}{'':>14}   {'met' if s['targets_met'] else 'NOT met'}")
+    return "\n".join(out)
+
+
 # -- figure -------------------------------------------------------------------------------------------
 
 
-def _plot_field_fn():
+FIELD_GRID = 30  # field samples per axis for the grid figure's fallback streamplot
+
+
+def field_samples(predict, demoset) -> dict:
+    """The field on a ``FIELD_GRID`` x ``FIELD_GRID`` grid around the demonstrations (NaN where
+    ``predict`` fails): the grid figure's fallback when the model cannot be drawn."""
+    allx = np.concatenate([d.positions for d in demoset])
+    lo, hi = allx.min(axis=0), allx.max(axis=0)
+    span = float(np.max(hi - lo))
+    centre, half = (lo + hi) / 2, np.maximum(hi - lo, 0.3 * span) / 2 + 0.12 * span
+    lo, hi = centre - half, centre + half
+    gx, gy = np.linspace(lo[0], hi[0], FIELD_GRID), np.linspace(lo[1], hi[1], FIELD_GRID)
+    XX, YY = np.meshgrid(gx, gy)
     try:
-        from lfd_ds.ds.plots import plot_field
-    except ImportError:
-        return None
-    return plot_field
+        with np.errstate(all="ignore"):
+            UV = np.asarray(predict(np.column_stack([XX.ravel(), YY.ravel()])), float)
+        UV = UV.reshape(FIELD_GRID, FIELD_GRID, 2)
+    except Exception:  # noqa: BLE001 - a figure detail must not fail the benchmark
+        UV = np.full((FIELD_GRID, FIELD_GRID, 2), np.nan)
+    return {"x": gx, "y": gy, "u": UV[..., 0], "v": UV[..., 1], "lo": lo, "hi": hi}
 
 
 def render_grid(result, path) -> Path:
     """``grid.png``: per shape, train (blue) and test (orange) demonstrations, the DTWD
     rollouts (black, dashed) and streamlines of the learned field (grey)."""
-    from lfd_ds.plotting import pyplot, save_figure
-
     plt = pyplot()
     names = [r["shape"] for r in result.records]
     ncol = min(5, len(names))
     nrow = int(np.ceil(len(names) / ncol))
     fig, axes = plt.subplots(nrow, ncol, figsize=(3.3 * ncol, 3.1 * nrow), squeeze=False)
-    plot_field = _plot_field_fn()
     used_plot_field = False
     for ax in axes.ravel()[len(names):]:
         ax.set_axis_off()
@@ -357,7 +443,7 @@ def render_grid(result, path) -> Path:
         p = result.plots.get(rec["shape"], {})
         fld = p.get("field")
         drawn = False
-        if p.get("model") is not None and plot_field is not None:
+        if p.get("model") is not None:
             try:  # a coarser grid than plot_field's default: half the time, same look at panel size
                 try:
                     plot_field(p["model"], demos=None, ax=ax, grid=40, density=0.8)

@@ -1,0 +1,211 @@
+"""The controllers a session can run, and the parameters each one runs with.
+
+A :class:`ControllerConfig` is data: the detector, the admittance, the composition, the task
+adaptation and the limits. :func:`make_controller` builds the controller it describes around a
+task (an adaptive task or a DS). A :class:`~lfd_ds.experiments.result.SessionResult` carries the
+configuration it ran with, so its report never reads module constants.
+
+The proposed controller (``"proposed"``), per control tick of 8 ms (Khoramshahi & Billard 2020,
+Sec. 6.3, eq. 12)::
+
+    obs = robot.step(x_d')                     F_e = obs.wrench[:3]  (wrist F/T estimate only)
+    h, F~_h = detector(F_e)                    eqs. 4-8 (virtual admittance + energy tank)
+    x_t' = TaskAdaptation.step(x, x_r', dt)    beliefs over the task DS + null DS [2019 paper]
+    x_a' = admittance(h F_e)                   eq. 3, M_a = 6 kg, D_a = 60 N s/m (A.6)
+    x_d' = x_t' + x_a'                         eq. 12, speed limit 1.5 m/s (authors' arm limit)
+
+Parameters and why
+------------------
+* **Arm admittance** (:data:`ADMITTANCE`): A.6's translational ``M_a = 6``, ``D_a = 60`` at the
+  UR5's 125 Hz, with the authors' arm limits (1 m/s^2, 1.5 m/s; ``lasa-code-notes`` Sec. 1.3).
+  Lighter admittances (time constants of a few ms) ring at 8 ms steps.
+* **Detector** (:data:`DETECTOR`): A.6's virtual admittance ``M = 2``, ``D = 2`` and tank
+  ``E_m = 4 J``, ``E_t = 2 J``, ``P_d = 2.5 W``, at the control rate. The authors' code also limits
+  the norm of the virtual acceleration and velocity (2 m/s^2, 0.3 m/s; not in the paper); we keep
+  both limits and raise them to 10 m/s^2 and 2 m/s. With the authors' values the input power of a
+  15 N push is at most 4.5 W: this detector (8 ms steps) reaches h = 0.9 after 3.4 s for a 15 N
+  step, 2.0 s for 20 N and never for 10 N (2 m/s^2 alone: 0.73 s for 15 N, 0.92 s for 10 N, plus the
+  hand's ramp), which misses the 1 s target. With 10 m/s^2 and 2 m/s it takes 0.38 s for 15 N,
+  0.62 s for 10 N and 0.82 s for 8 N, within 8 ms of the unlimited detector
+  (:func:`~lfd_ds.interaction.tuning.step_detection_time`: 0.39, 0.63, 0.83 s). The limits still
+  bound what a sample can do: 10 m/s^2 = 20 N / M leaves any guidance force up to 20 N untouched,
+  but a single in-range 250 N glitch (8 ms) from rest puts 0.14 J into the tank instead of 1.98 J
+  (= E_t); 2 m/s bounds the power that sensor bias (or a bump) feeds the tank through the virtual
+  velocity left over after a long push (F / D = 7.5 m/s for 15 N), so h returns to 0 after the
+  let-go closer to the predicted time, and a glitch in that tail re-triggers it less easily. The tank
+  rejects every persistent force below ``sqrt(P_d D)`` = 2.2 N (sensor bias, drift) and the
+  scenario's disturbances: an isolated 0.5 N s bump puts at most about ``J^2 / M`` = 0.13 J in
+  the tank (explicit Euler; half of it in continuous time), which drains at 2.5 W; a 6 N
+  vibration at 10-25 Hz puts in a mean power of ``A^2 D / 2 (D^2 + M^2 w^2)`` <= 2.3 mW; 0.5 N of
+  white noise per sample puts in ``3 dt sigma^2 / M`` = 3 mW. For comparison,
+  ``tune_detector(0.5, guidance_force=12, disturbance_force=1.6, noise_std=0.5, mass=2, damping=2,
+  dt=0.008)`` proposes E_m = 3.90 J, E_t = 1.95 J, P_d = 2.56 W: A.6's values are the same tank to
+  within 3 %, so we keep the paper's.
+  After a sustained push h sits at ``h_max`` = 0.98 (0.99 cap) and returns to 0 in
+  :func:`~lfd_ds.interaction.tuning.predicted_release_time` = 3.1 s (tank empty 0.8 s later).
+  Samples with a norm above 300 N (the FT 300's range) or a NaN are sensor faults: zero force.
+* **Task adaptation**: the default continuous-time gain (40 s/m^2) of
+  :class:`~lfd_ds.interaction.adaptation.TaskAdaptation`, beliefs starting on the scenario's first
+  task, with the authors' null-DS rules.
+
+Comparison controllers (``--compare``), the same task adaptation and limits, no detection:
+``"admittance-low"`` / ``"admittance-high"`` (fixed admittance ``M = 6``, ``D = 20`` / ``200``,
+h = 1) and ``"impedance"`` (fixed impedance ``M = 6``, ``D = 60``,
+:class:`~lfd_ds.interaction.impedance.FixedImpedanceController`).
+
+References
+----------
+M. Khoramshahi and A. Billard, "A dynamical system approach for detection and reaction to human
+guidance in physical human-robot interaction", Autonomous Robots 44, 1411-1429, 2020.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+from lfd_ds.errors import ConfigError
+from lfd_ds.interaction.adaptation import DEFAULT_GAIN
+from lfd_ds.interaction.admittance import Admittance
+from lfd_ds.interaction.baselines import FixedAdmittance
+from lfd_ds.interaction.controller import MotionComplianceController
+from lfd_ds.interaction.detector import GuidanceDetector
+from lfd_ds.interaction.impedance import FixedImpedance, FixedImpedanceController
+
+__all__ = [
+    "ControllerConfig",
+    "CONTROLLERS",
+    "DETECTOR",
+    "ADMITTANCE",
+    "CONTROL_HZ",
+    "PHYSICS_HZ",
+    "MAX_SPEED",
+    "controller_config",
+    "make_controller",
+]
+
+CONTROL_HZ = 125.0
+PHYSICS_HZ = 1000.0
+MAX_SPEED = 1.5
+#: Guidance detector of the proposed controller (A.6 of the paper; see the module docstring).
+DETECTOR = {"mass": 2.0, "damping": 2.0, "tank_size": 4.0, "trigger": 2.0, "dissipation": 2.5,
+            "max_acceleration": 10.0, "max_velocity": 2.0, "max_force": 300.0}
+#: Arm admittance (A.6 translational part, the authors' arm limits).
+ADMITTANCE = {"mass": 6.0, "damping": 60.0, "max_acceleration": 1.0, "max_velocity": MAX_SPEED}
+#: Controllers :func:`make_controller` knows: name -> description.
+CONTROLLERS = {
+    "proposed": "guidance detection + admittance (M 6, D 60) + task adaptation, x_d = x_t + x_a (eq. 12)",
+    "admittance-low": "fixed admittance M 6, D 20 (h = 1, no detection) + task adaptation",
+    "admittance-high": "fixed admittance M 6, D 200 (h = 1, no detection) + task adaptation",
+    "impedance": "fixed impedance M 6, D 60 (no detection) + task adaptation",
+}
+KINDS = ("detector", "fixed-admittance", "fixed-impedance")
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    """Everything a session controller runs with (SI units).
+
+    Attributes
+    ----------
+    name : str
+        Key in :data:`CONTROLLERS`.
+    description : str
+    kind : {"detector", "fixed-admittance", "fixed-impedance"}
+        Guidance detection gating an admittance (the paper's method), an admittance with h = 1,
+        or a fixed impedance.
+    detector : dict
+        :class:`~lfd_ds.interaction.detector.GuidanceDetector` arguments (``kind == "detector"``),
+        empty otherwise.
+    admittance : dict
+        Mass (kg), damping (N s/m) and the limits (m/s^2, m/s) of the arm's admittance or impedance.
+    composition : {"additive", "scaled"}
+        ``x_d = x_t + x_a`` (eq. 12) or ``x_d = (1 - h) x_t + x_a`` (eq. 1).
+    adaptation_gain : float
+        Continuous-time gain of the task adaptation (s/m^2).
+    max_speed : float
+        Norm limit of the command (m/s).
+    max_force : float
+        Force readings above this norm (N) are sensor faults.
+    control_hz : float
+    """
+
+    name: str
+    description: str
+    kind: str
+    detector: Mapping = field(default_factory=dict)
+    admittance: Mapping = field(default_factory=dict)
+    composition: str = "additive"
+    adaptation_gain: float = DEFAULT_GAIN
+    max_speed: float = MAX_SPEED
+    max_force: float = DETECTOR["max_force"]
+    control_hz: float = CONTROL_HZ
+
+    def __post_init__(self):
+        if self.kind not in KINDS:
+            raise ConfigError(f"ControllerConfig.kind: expected one of {KINDS}, found {self.kind!r}")
+        object.__setattr__(self, "detector", dict(self.detector))
+        object.__setattr__(self, "admittance", dict(self.admittance))
+
+    @property
+    def has_detector(self) -> bool:
+        """Whether the controller detects guidance (its h is meaningful)."""
+        return self.kind == "detector"
+
+    @property
+    def dt(self) -> float:
+        """Control period (s)."""
+        return 1.0 / self.control_hz
+
+    def replace(self, **changes) -> ControllerConfig:
+        """A copy with some fields changed."""
+        return dataclasses.replace(self, **changes)
+
+    def as_dict(self) -> dict:
+        """JSON-ready parameters (``detector`` with ``dt`` and ``max_fill`` when it has one)."""
+        out = {"name": self.name, "description": self.description, "kind": self.kind}
+        if self.has_detector:
+            out["detector"] = {**self.detector, "dt": self.dt, "max_fill": 0.99}
+        out["admittance"] = dict(self.admittance)
+        out["composition"] = {"additive": "x_d = x_t + x_a (eq. 12)",
+                              "scaled": "x_d = (1 - h) x_t + x_a (eq. 1)"}[self.composition]
+        out["adaptation_gain_s_per_m2"] = self.adaptation_gain
+        out["max_speed_mps"] = self.max_speed
+        out["control_hz"] = self.control_hz
+        return out
+
+
+def controller_config(name: str, adaptation_gain: float | None = None) -> ControllerConfig:
+    """The configuration of the session controller ``name`` (one of :data:`CONTROLLERS`)."""
+    if name not in CONTROLLERS:
+        raise ConfigError(f"controller: expected one of {sorted(CONTROLLERS)}, found {name!r}")
+    gain = DEFAULT_GAIN if adaptation_gain is None else float(adaptation_gain)
+    common = {"name": name, "description": CONTROLLERS[name], "adaptation_gain": gain}
+    if name == "proposed":
+        return ControllerConfig(kind="detector", detector=DETECTOR, admittance=ADMITTANCE, **common)
+    if name in ("admittance-low", "admittance-high"):
+        damping = 20.0 if name == "admittance-low" else 200.0
+        return ControllerConfig(kind="fixed-admittance", admittance={**ADMITTANCE, "damping": damping},
+                                **common)
+    return ControllerConfig(kind="fixed-impedance", admittance={"mass": ADMITTANCE["mass"], "damping": 60.0,
+                                                                "max_velocity": MAX_SPEED}, **common)
+
+
+def make_controller(config: ControllerConfig | str, task, dt: float):
+    """The controller described by ``config`` (or the session controller of that name) around
+    ``task`` (an adaptive task or a DS), at period ``dt`` (s)."""
+    cfg = controller_config(config) if isinstance(config, str) else config
+    adm = cfg.admittance
+    if cfg.kind == "detector":
+        det = GuidanceDetector(dt=dt, dim=3, **cfg.detector)
+        arm = Admittance(adm["mass"], adm["damping"], dt, dim=3, max_acceleration=adm["max_acceleration"],
+                         max_velocity=adm["max_velocity"])
+        return MotionComplianceController(task, det, arm, composition=cfg.composition,
+                                          max_speed=cfg.max_speed)
+    if cfg.kind == "fixed-admittance":
+        return FixedAdmittance(task, adm["mass"], adm["damping"], dt, dim=3, max_speed=cfg.max_speed,
+                               max_force=cfg.max_force, max_acceleration=adm["max_acceleration"],
+                               max_velocity=adm["max_velocity"])
+    return FixedImpedanceController(task, FixedImpedance(adm["mass"], adm["damping"], dt, dim=3,
+                                                         max_velocity=adm["max_velocity"]))
