@@ -28,6 +28,7 @@ COMMANDS: dict[str, str] = {
     "check": "lfd_ds.commands.check",
     "plot": "lfd_ds.commands.plot",
     "session": "lfd_ds.commands.session",
+    "campaign": "lfd_ds.commands.campaign",
     "paper": "lfd_ds.commands.paper",
     "bench": "lfd_ds.commands.bench",
 }
@@ -35,6 +36,7 @@ COMMANDS: dict[str, str] = {
 EPILOG = """\
 examples:
   lfd-ds session                          run the proactive-follower session (the main job)
+  lfd-ds campaign --suite smoke --out c   stress the interaction over a suite of scenarios
   lfd-ds paper all --out paper_figures    reproduce the paper's figures
   lfd-ds record --task reach-left --n 25 --seed 0 --out demos
   lfd-ds train --all --out models

@@ -9,6 +9,9 @@ import matplotlib
 import pytest
 from hypothesis import settings
 
+from lfd_ds.data.tasks import load_tasks
+from lfd_ds.experiments.training import ensure_models
+
 # "ci" (set by .ci/run): derandomised, so a run on a clean machine is reproducible; "dev": random
 # exploration (the default), which finds new counter-examples over time.
 settings.register_profile("ci", derandomize=True, deadline=None, print_blob=True)
@@ -30,3 +33,12 @@ def pytest_collection_modifyitems(config, items):
             item.add_marker(skip_sim)
         if "lasa" in item.keywords and not HAS_LASA:
             item.add_marker(skip_lasa)
+
+
+@pytest.fixture(scope="session")
+def task_models(tmp_path_factory):
+    """The three task models trained once from the shipped demonstrations (as ``lfd-ds session``
+    does): ``(folder, models, tasks)``."""
+    folder = tmp_path_factory.mktemp("task_models")
+    tasks = load_tasks()
+    return folder, ensure_models(folder, tasks), tasks

@@ -226,3 +226,75 @@ def test_schedule_equals_the_plain_sum_of_overlapping_items():
 def test_disturbances_are_checked(make):
     with pytest.raises(ConfigError):
         make()
+
+
+# -- profiles and release modes of the scenario files ---------------------------------------------
+
+from lfd_ds.actors.disturbances import ForceNoise, Shove, Wobble  # noqa: E402
+from lfd_ds.actors.person import PROFILES, person_params  # noqa: E402
+
+
+def test_profiles_draw_in_their_ranges_and_fixed_values_stay():
+    rng = np.random.default_rng(0)
+    for name, spec in PROFILES.items():
+        p = person_params(name, rng)
+        for field, (_, lo, hi) in spec["ranges"].items():
+            assert lo <= getattr(p, field) <= hi, (name, field)
+        for field, value in spec["traits"].items():
+            assert getattr(p, field) == value
+    assert person_params("weak").max_force == 6.0
+    assert person_params("weak", np.random.default_rng(1), max_force=5.0).max_force == 5.0
+    with pytest.raises(ConfigError, match="profile"):
+        person_params("sleepy")
+
+
+def test_release_modes():
+    # "goal": the person never hands over, even to a robot that does the job
+    p = SimulatedPerson(GOAL, 0.5, release="goal")
+    _run(p, _toward(GOAL), T=6.0)
+    assert "takeover" not in _events(p) and "on-goal" in _events(p)
+    # a number: an abrupt let-go after that many seconds, for good
+    p = SimulatedPerson(GOAL, 0.5, release=0.8)
+    t, x, F, _ = _run(p, _passive, T=4.0)
+    assert "abrupt" in _events(p) and p.engagements == p.params.max_engagements
+    let_go = p.last_let_go
+    assert let_go == pytest.approx(0.5 + 0.8 + 0.05, abs=2 * DT)
+    assert np.all(np.linalg.norm(F[t > let_go + DT], axis=1) == 0.0)
+    with pytest.raises(ConfigError, match="release"):
+        SimulatedPerson(GOAL, 0.5, release="whenever")
+
+
+def test_hesitant_oscillatory_and_conflicting_hands():
+    stiff = 1e4
+    hes = SimulatedPerson(GOAL, 0.0, params=person_params("hesitant"))
+    t, _, F, _ = _run(hes, _passive, T=4.0, damping=stiff)
+    n = np.linalg.norm(F, axis=1)
+    late = t > 1.0
+    assert n[late].min() < 0.4 * n[late].max()                       # it eases off in bursts
+    osc = SimulatedPerson(GOAL, 0.0, params=person_params("oscillatory"))
+    t, _, F, _ = _run(osc, _passive, T=3.0, damping=stiff)
+    spec = np.abs(np.fft.rfft(F[t > 1.0, 0] - F[t > 1.0, 0].mean()))
+    freqs = np.fft.rfftfreq(int((t > 1.0).sum()), DT)
+    assert freqs[np.argmax(spec)] == pytest.approx(2.5, abs=0.3)     # its push-pull
+    con = SimulatedPerson(GOAL, 0.0, params=person_params("conflicting"))
+    t, x, F, _ = _run(con, _passive, T=3.0)
+    early = (t > 0.3) & (t < 0.7)
+    heading = F[early].mean(axis=0)
+    assert abs(heading[1]) > abs(heading[0])                         # first 90 degrees off (toward +y)
+    assert F[(t > 1.5) & (t < 2.0)].mean(axis=0)[0] > 0              # then toward the goal
+
+
+def test_shove_wobble_and_noise_forces():
+    s = Shove(1.0, 0.2, 40.0, (0.0, 0.0, 1.0))
+    assert s(1.1) == pytest.approx((0.0, 0.0, 40.0)) and s(0.99) == (0.0, 0.0, 0.0) and s(1.2) == (0.0, 0.0, 0.0)
+    ts = np.arange(1.0, 1.2, 1e-4)
+    assert sum(s(a)[2] for a in ts) * 1e-4 == pytest.approx(s.impulse, rel=1e-3)
+    w = Wobble(0.0, 10.0, (0.0, 8.0, 0.0), 0.5, phase=(0.0, 0.0, 0.0), fade=0.5)
+    assert w.kind == "wobble" and w(0.5)[1] == pytest.approx(8.0)
+    n = ForceNoise(2.0, 5.0, 3.0, 10.0, seed=4)
+    vals = np.array([n(2.0 + k * 1e-3) for k in range(5000)])
+    np.testing.assert_allclose(vals.std(axis=0), 3.0, rtol=0.15)
+    assert n(1.9) == (0.0, 0.0, 0.0) and n(7.0) == (0.0, 0.0, 0.0)
+    again = ForceNoise(2.0, 5.0, 3.0, 10.0, seed=4)
+    assert again(3.3) == n(3.3)
+    assert DisturbanceSchedule([s, w, n]).windows[0][2] == "wobble"

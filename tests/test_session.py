@@ -9,14 +9,12 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from lfd_ds import load_tasks
 from lfd_ds.cli import main
 from lfd_ds.experiments.controllers import MAX_SPEED
 from lfd_ds.experiments.report.metrics import compute_metrics
 from lfd_ds.experiments.report.tables import compare_table
+from lfd_ds.experiments.scenarios import load_scenario
 from lfd_ds.experiments.session import run_session
-from lfd_ds.experiments.training import ensure_models
-from lfd_ds.robots.faults import WrenchFaults
 
 pytestmark = pytest.mark.sim
 
@@ -24,11 +22,10 @@ SEEDS = (0, 1, 2)
 
 
 @pytest.fixture(scope="module")
-def trained(tmp_path_factory):
+def trained(task_models):
     """SEDS models trained from the shipped demonstrations (as ``lfd-ds session`` does)."""
-    folder = tmp_path_factory.mktemp("models")
-    tasks = load_tasks()
-    return SimpleNamespace(dir=folder, models=ensure_models(folder, tasks), tasks=tasks)
+    folder, models, tasks = task_models
+    return SimpleNamespace(dir=folder, models=models, tasks=tasks)
 
 
 @pytest.fixture(scope="module")
@@ -46,15 +43,18 @@ def _command_ok(res):
 def test_short_session_meets_the_issue_targets(short_runs, seed):
     res = short_runs[seed]
     m = res.metrics
-    assert m.false_detections == 0
-    assert m.max_deviation_under_disturbance_m is not None
-    assert m.max_deviation_under_disturbance_m <= 0.005
+    assert m.false_detections == 0 and m.false_detection_list == []
+    assert m.max_deviation_m is not None
+    assert m.max_deviation_m <= 0.005
+    assert m.detection_status == ["detected"]
     assert len(m.detection_latency_s) == 1
     assert all(lat is not None and lat <= 1.0 for lat in m.detection_latency_s)
     assert m.recognized_at_release == ["reach-left"]
     assert m.recognition_time_s[0] is not None and m.recognition_time_s[0] <= 3.0
     assert all(e is not None and e <= 0.01 for e in m.final_error_m)
     assert len(m.final_error_m) == 2
+    assert m.goal_error_m[0] <= 0.02 and m.wrong_switches == [0]
+    assert m.passed, m.failed_targets
     _command_ok(res)
 
 
@@ -68,7 +68,7 @@ def test_the_robot_is_a_stiff_leader_under_disturbances_and_follows_the_person(s
     assert np.all(np.argmax(res.beliefs[before], axis=1) == k) and res.beliefs[before, k].min() > 0.99
     # the disturbances really hit the sensor (peaks well above the guidance force) ...
     hit = np.zeros_like(before)
-    for d in res.scenario.disturbances:
+    for d in res.trial.disturbances:
         hit |= (res.t >= d.start) & (res.t < d.end + 0.02)
     assert np.abs(res.force_sensed[hit]).max() > 15.0
     # ... and the person's push does too: the F/T reading of the next tick is the applied force,
@@ -97,9 +97,9 @@ def test_the_same_seed_gives_the_same_session(trained, short_runs):
 
 
 def test_controller_under_sensor_faults_stays_finite_and_within_limits(trained):
-    faults = WrenchFaults(nan_rate=0.03, spike_rate=0.03, dropout_rate=0.01, seed=4)
-    res = run_session("short", seed=4, models=trained.models, tasks=trained.tasks, reference=False,
-                      wrench_faults=faults)
+    faulty = load_scenario("short").replace(sensor={"nan_rate": 0.03, "spike_rate": 0.03, "dropout_rate": 0.01,
+                                                    "spike_magnitude": 1000.0})
+    res = run_session(faulty, seed=4, models=trained.models, tasks=trained.tasks, reference=False)
     _command_ok(res)
     assert not np.all(np.isfinite(res.force_sensed))             # NaN did reach the controller's input
     assert np.abs(np.nan_to_num(res.force_sensed)).max() > 300.0  # and out-of-range spikes
@@ -112,12 +112,12 @@ def test_controller_under_sensor_faults_stays_finite_and_within_limits(trained):
 
 
 def test_without_a_force_reading_the_person_cannot_guide(trained):
-    res = run_session("short", seed=0, models=trained.models, tasks=trained.tasks, reference=False,
-                      wrench_faults=WrenchFaults(nan_rate=1.0, spike_rate=0.0, dropout_rate=0.0))
+    blind = load_scenario("short").replace(sensor={"nan_rate": 1.0})
+    res = run_session(blind, seed=0, models=trained.models, tasks=trained.tasks, reference=False)
     _command_ok(res)
     assert np.all(res.h == 0.0)
     assert res.metrics.recognized == []                        # the intent never reaches the controller
-    assert res.metrics.detection_latency_s == [None]
+    assert res.metrics.detection_latency_s == [None] and res.metrics.detection_status == ["missed"]
 
 
 def test_comparison_shows_the_trade_off(trained, short_runs, tmp_path):
@@ -158,7 +158,7 @@ def test_cli_session_writes_metrics_figures_and_animation(trained, tmp_path, cap
     for name in ("metrics.json", "session.png", "path3d.png", "session.gif", "session.npz"):
         assert (out / name).is_file() and (out / name).stat().st_size > 0, name
     m = json.loads((out / "metrics.json").read_text())
-    for key in ("false_detections", "max_deviation_under_disturbance_m", "detection_latency_s",
+    for key in ("false_detections", "max_deviation_m", "detection_latency_s", "goal_error_m", "wrong_switches",
                 "recognition_time_s", "recognized", "final_error_m", "human_work_J", "human_impulse_Ns",
                 "real_time_factor", "targets", "controller_parameters", "timing_s", "outputs"):
         assert key in m, key
@@ -177,3 +177,25 @@ def test_cli_session_refuses_a_negative_seed(tmp_path, capsys):
     rc = main(["session", "--seed", "-1", "--out", str(tmp_path / "o"), "--no-video"])
     assert rc == 1
     assert "--seed" in capsys.readouterr().err
+
+
+# -- the honest metrics catch the failures the scripted story hid (paper's method, no guards) ------
+
+def test_a_drifting_bias_gives_a_false_detection_and_a_deviation(trained):
+    drift = load_scenario("short").replace(name="drift", sensor={"drift": [0.3, 0.0, 0.0]})
+    m = run_session(drift, seed=0, models=trained.models, tasks=trained.tasks, controller="paper").metrics
+    assert m.false_detections >= 1
+    f = m.false_detection_list[0]
+    assert f.started_with_contact and f.duration_s > 1.0          # the guidance's episode never closed
+    assert m.max_deviation_m > 0.005
+    assert not m.passed and "false_detections" in m.failed_targets
+
+
+def test_an_off_task_goal_gives_a_goal_error_and_a_wrong_switch(trained):
+    off = load_scenario("short").replace(name="off-task", guidance=[{"start": 5.5, "goal": [0.0, -0.45, 0.25],
+                                                                   "release": "goal"}],
+                                         expect={"tasks": []})
+    m = run_session(off, seed=0, models=trained.models, tasks=trained.tasks, controller="paper").metrics
+    g = m.guidance_phases[0]
+    assert g.goal_task is None and g.goal_error_m > 0.02
+    assert g.wrong_switches >= 1 and m.targets["goal_error_m"].ok is False

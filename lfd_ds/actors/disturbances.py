@@ -1,9 +1,13 @@
-"""Disturbances of a UR5 session: bumps and vibration on the tool.
+"""Disturbances of a UR5 session: bumps, shoves, vibration, wobble and random forces on the tool.
 
 :class:`Impact` (a half-sine pulse with an optional rebound, a bump of an object against the
-tool), :class:`Vibration` (a sinusoid per axis with smooth fades, a machine or a tool running
-nearby) and :class:`DisturbanceSchedule` (their sum, fast to evaluate at 1 kHz). Sensor noise and
-bias are part of the F/T sensor model (:class:`~lfd_ds.robots.ft_sensor.FTSensorModel`).
+tool), :class:`Shove` (a longer, smooth push: someone or something leaning into the robot for
+a fraction of a second), :class:`Vibration` (a sinusoid per axis with smooth fades, a machine or
+a tool running nearby), :class:`Wobble` (a slow back-and-forth along one direction, a cable or a
+hose pulling on the tool), :class:`ForceNoise` (band-limited random force) and
+:class:`DisturbanceSchedule` (their sum, fast to evaluate at 1 kHz). Sensor noise and bias are
+part of the F/T sensor model (:class:`~lfd_ds.robots.ft_sensor.FTSensorModel`) and its faults
+(:class:`~lfd_ds.robots.faults.SensorFaults`).
 
 They act on the simulated UR5 only through :meth:`~lfd_ds.robots.ur5.UR5Sim.apply_external_force`
 (a callable evaluated every physics step, so a 10 ms impact is simulated exactly); the controller
@@ -18,10 +22,12 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import ClassVar
 
+import numpy as np
+
 from lfd_ds._vec3 import point3, unit3
 from lfd_ds.errors import ConfigError
 
-__all__ = ["Impact", "Vibration", "DisturbanceSchedule", "ForceMixer"]
+__all__ = ["Impact", "Shove", "Vibration", "Wobble", "ForceNoise", "DisturbanceSchedule", "ForceMixer"]
 
 
 def _direction(name: str, value) -> tuple[float, float, float]:
@@ -170,9 +176,135 @@ class Vibration:
         return 1.0
 
 
+@dataclass(frozen=True)
+class Shove:
+    """A smooth push of some length: ``F(t) = peak sin^2(pi (t - start) / duration) u``.
+
+    Impulse ``peak duration / 2`` (N s). Longer than an impact (0.1-0.5 s), it is what a person
+    bumping into the robot, or a part sliding against the tool, does.
+
+    Parameters
+    ----------
+    start, duration : float
+        Onset and length (s).
+    peak : float
+        Peak force (N).
+    direction : array-like, shape (3,)
+    """
+
+    start: float
+    duration: float
+    peak: float
+    direction: tuple[float, float, float]
+    kind: str = field(default="shove", init=False)
+    dim: ClassVar[int] = 3
+    state_dependent: ClassVar[bool] = False
+
+    def __post_init__(self):
+        if not (math.isfinite(self.start) and self.start >= 0 and math.isfinite(self.duration)
+                and self.duration > 0):
+            raise ConfigError(f"Shove: expected start >= 0 and duration > 0 (s), found {self.start!r}, "
+                              f"{self.duration!r}")
+        if not (math.isfinite(self.peak) and self.peak > 0):
+            raise ConfigError(f"Shove.peak: expected a positive force (N), found {self.peak!r}")
+        object.__setattr__(self, "direction", _direction("Shove.direction", self.direction))
+
+    @property
+    def end(self) -> float:
+        return self.start + self.duration
+
+    @property
+    def impulse(self) -> float:
+        """Impulse (N s)."""
+        return 0.5 * self.peak * self.duration
+
+    def __call__(self, t: float, x=None, x_dot=None) -> tuple[float, float, float]:
+        s = t - self.start
+        if s < 0.0 or t >= self.end:
+            return 0.0, 0.0, 0.0
+        m = self.peak * math.sin(math.pi * s / self.duration) ** 2
+        u = self.direction
+        return m * u[0], m * u[1], m * u[2]
+
+
+@dataclass(frozen=True)
+class Wobble(Vibration):
+    """A slow back-and-forth along one direction (0.1-2 Hz): ``F = a(t) A sin(2 pi f (t - start)) u``.
+
+    A :class:`Vibration` whose per-axis amplitudes are ``A u`` (signed) in phase: a cable or hose
+    that pulls on the tool and lets go. Slow forces are what the energy tank finds hardest to
+    reject (the virtual admittance passes them).
+    """
+
+    kind: str = field(default="wobble", init=False)
+
+
+@dataclass(frozen=True)
+class ForceNoise:
+    """Band-limited random force over a window: white noise at 1 kHz through a first-order
+    low-pass of ``bandwidth`` Hz, scaled to ``rms`` N per axis (seeded), linearly interpolated.
+
+    Parameters
+    ----------
+    start, duration : float
+        Window (s).
+    rms : float
+        RMS force per axis (N).
+    bandwidth : float
+        Corner frequency (Hz).
+    seed : int
+    """
+
+    start: float
+    duration: float
+    rms: float
+    bandwidth: float = 10.0
+    seed: int = 0
+    kind: str = field(default="noise", init=False)
+    dim: ClassVar[int] = 3
+    state_dependent: ClassVar[bool] = False
+    rate: ClassVar[float] = 1000.0
+
+    def __post_init__(self):
+        if not (math.isfinite(self.start) and self.start >= 0 and math.isfinite(self.duration)
+                and self.duration > 0):
+            raise ConfigError(f"ForceNoise: expected start >= 0 and duration > 0 (s), found {self.start!r}, "
+                              f"{self.duration!r}")
+        if not (math.isfinite(self.rms) and self.rms > 0 and math.isfinite(self.bandwidth)
+                and self.bandwidth > 0):
+            raise ConfigError(f"ForceNoise: expected rms > 0 (N) and bandwidth > 0 (Hz), found "
+                              f"{self.rms!r}, {self.bandwidth!r}")
+        n = int(math.ceil(self.duration * self.rate)) + 2
+        rng = np.random.default_rng([int(self.seed), 31])
+        w = rng.standard_normal((n + 200, 3))
+        a = -math.expm1(-2.0 * math.pi * self.bandwidth / self.rate)
+        y = np.zeros_like(w)
+        for k in range(1, w.shape[0]):
+            y[k] = y[k - 1] + a * (w[k] - y[k - 1])
+        y = y[200:]                                          # past the filter's start-up
+        y *= self.rms / np.sqrt(np.mean(y ** 2, axis=0))
+        object.__setattr__(self, "_samples", y)
+
+    @property
+    def end(self) -> float:
+        return self.start + self.duration
+
+    def __call__(self, t: float, x=None, x_dot=None) -> tuple[float, float, float]:
+        s = (t - self.start) * self.rate
+        if s < 0.0 or t >= self.end:
+            return 0.0, 0.0, 0.0
+        k = int(s)
+        f = s - k
+        y = self._samples
+        a, b = y[k], y[k + 1]
+        return (float(a[0] + f * (b[0] - a[0])), float(a[1] + f * (b[1] - a[1])),
+                float(a[2] + f * (b[2] - a[2])))
+
+
 class DisturbanceSchedule:
-    """The sum of :class:`Impact` and :class:`Vibration` items, as a force of time (a
-    :class:`~lfd_ds.actors.base.ForceSource` with ``state_dependent = False``).
+    """The sum of disturbances (:class:`Impact`, :class:`Shove`, :class:`Vibration`, :class:`Wobble`,
+    :class:`ForceNoise`), as a force of time (a :class:`~lfd_ds.actors.base.ForceSource` with
+    ``state_dependent = False``).
 
     Parameters
     ----------
@@ -190,9 +322,9 @@ class DisturbanceSchedule:
 
     def __init__(self, items: Sequence[Impact | Vibration] = ()):
         for it in items:
-            if not isinstance(it, (Impact, Vibration)):
-                raise ConfigError(f"DisturbanceSchedule: expected Impact or Vibration items, found "
-                                  f"{type(it).__name__}")
+            if not isinstance(it, _KINDS):
+                raise ConfigError(f"DisturbanceSchedule: expected Impact, Shove, Vibration, Wobble or "
+                                  f"ForceNoise items, found {type(it).__name__}")
         self.items = tuple(sorted(items, key=lambda it: it.start))
         self._starts = [it.start for it in self.items]
         # latest end among the items that start before item i (so items[:i] are all over by then)
@@ -231,6 +363,9 @@ class DisturbanceSchedule:
             fy += f[1]
             fz += f[2]
         return fx, fy, fz
+
+
+_KINDS = (Impact, Shove, Vibration, ForceNoise)
 
 
 class ForceMixer:

@@ -66,11 +66,24 @@ __all__ = [
     "PersonParams",
     "SimulatedPerson",
     "STATES",
+    "PROFILES",
+    "RELEASES",
+    "person_params",
 ]
+
+_MAY_BE_ZERO = {"hesitation_period", "oscillation", "conflict_time", "conflict_angle"}
+
+#: How a person lets go: once the robot takes over (``"recognised"``), as soon as the robot heads
+#: for the current waypoint on its own (``"impatient"``, a partial demonstration), only on the goal
+#: (``"goal"``: the person never hands over), or a number: abruptly, that many seconds after the
+#: first contact, for good.
+RELEASES = ("recognised", "impatient", "goal")
 
 #: Names of the person's states, indexed by :attr:`SimulatedPerson.state`.
 STATES = ("idle", "engaging", "pushing", "releasing", "watching", "done")
 IDLE, ENGAGING, PUSHING, RELEASING, WATCHING, DONE = range(6)
+#: Ramp-down of an abrupt let-go (s).
+ABRUPT_RAMP = 0.05
 
 
 @dataclass(frozen=True)
@@ -107,6 +120,16 @@ class PersonParams:
         Longest guidance, from the first contact (s); then the person lets go for good.
     max_engagements : int
         Most engagements per guidance.
+    hesitation_period, hesitation_duty, hesitation_depth : float
+        A hesitant hand pushes in bursts: within each period (s) it pushes for the duty fraction
+        and eases to ``depth`` times its force for the rest (0 period: no hesitation).
+    oscillation, oscillation_hz : float
+        An oscillatory hand adds ``oscillation`` N of push-pull at ``oscillation_hz`` along its
+        initial direction to the goal (0: none).
+    conflict_time, conflict_angle : float
+        A conflicting person first heads, for ``conflict_time`` s after the first contact, toward
+        a decoy: the goal's direction turned by ``conflict_angle`` degrees about the vertical
+        (0 time: no conflict).
     """
 
     max_force: float = 18.0
@@ -130,6 +153,13 @@ class PersonParams:
     stall_time: float = 1.0
     give_up_after: float = 12.0
     max_engagements: int = 4
+    hesitation_period: float = 0.0
+    hesitation_duty: float = 0.6
+    hesitation_depth: float = 0.2
+    oscillation: float = 0.0
+    oscillation_hz: float = 2.0
+    conflict_time: float = 0.0
+    conflict_angle: float = 90.0
 
     def __post_init__(self):
         for f in fields(self):
@@ -138,15 +168,78 @@ class PersonParams:
                 if not (isinstance(v, int) and v >= 1):
                     raise ConfigError(f"PersonParams.max_engagements: expected an integer >= 1, found {v!r}")
                 continue
+            if f.name in _MAY_BE_ZERO:
+                if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
+                    raise ConfigError(f"PersonParams.{f.name}: expected a finite number >= 0, found {v!r}")
+                continue
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise ConfigError(f"PersonParams.{f.name}: expected a positive finite number, found {v!r}")
         for name in ("takeover_cos", "impatient_cos", "wrong_cos"):
             if not getattr(self, name) < 1.0:
                 raise ConfigError(f"PersonParams.{name}: expected a cosine in (0, 1), "
                                   f"found {getattr(self, name)!r}")
+        for name in ("hesitation_duty", "hesitation_depth"):
+            if not 0.0 < getattr(self, name) <= 1.0:
+                raise ConfigError(f"PersonParams.{name}: expected a fraction in (0, 1], "
+                                  f"found {getattr(self, name)!r}")
 
     def as_dict(self) -> dict:
         return {f.name: getattr(self, f.name) for f in fields(self)}
+
+
+#: The guiding people of the scenarios: per profile, nominal parameters and the ranges a seed
+#: draws from (uniform), for ``max_force`` (N), ``gain`` (N s/m), ``preferred_speed`` (m/s),
+#: ``ramp_up`` and ``ramp_down`` (s), always in that order; then the profile's own fixed traits.
+#: The nominal adult guides with 15-20 N (Sec. 6.3 of Khoramshahi & Billard 2020 shows forces of
+#: this order); the styles follow the synthetic-human profiles of variable-admittance studies
+#: (nominal, hesitant, oscillatory, conflicting; Jahani Moghaddam & Arrichiello 2026). The
+#: numbers are ours.
+PROFILES: dict[str, dict] = {
+    "nominal": {"ranges": {"max_force": (18.0, 15.0, 20.0), "gain": (120.0, 100.0, 140.0),
+                           "preferred_speed": (0.18, 0.15, 0.21), "ramp_up": (0.25, 0.2, 0.35),
+                           "ramp_down": (0.2, 0.15, 0.3)}, "traits": {}},
+    "weak": {"ranges": {"max_force": (6.0, 5.0, 8.0), "gain": (120.0, 100.0, 140.0),
+                        "preferred_speed": (0.15, 0.12, 0.18), "ramp_up": (0.3, 0.25, 0.4),
+                        "ramp_down": (0.2, 0.15, 0.3)}, "traits": {}},
+    "strong": {"ranges": {"max_force": (35.0, 30.0, 40.0), "gain": (200.0, 160.0, 240.0),
+                          "preferred_speed": (0.22, 0.19, 0.25), "ramp_up": (0.15, 0.1, 0.2),
+                          "ramp_down": (0.15, 0.1, 0.2)}, "traits": {}},
+    "hesitant": {"ranges": {"max_force": (14.0, 12.0, 16.0), "gain": (100.0, 80.0, 120.0),
+                            "preferred_speed": (0.10, 0.08, 0.12), "ramp_up": (0.4, 0.3, 0.5),
+                            "ramp_down": (0.25, 0.2, 0.3)},
+                 "traits": {"hesitation_period": 0.8, "hesitation_duty": 0.6, "hesitation_depth": 0.2}},
+    "oscillatory": {"ranges": {"max_force": (18.0, 15.0, 20.0), "gain": (120.0, 100.0, 140.0),
+                               "preferred_speed": (0.16, 0.13, 0.19), "ramp_up": (0.25, 0.2, 0.35),
+                               "ramp_down": (0.2, 0.15, 0.3)},
+                    "traits": {"oscillation": 6.0, "oscillation_hz": 2.5}},
+    "conflicting": {"ranges": {"max_force": (18.0, 15.0, 20.0), "gain": (120.0, 100.0, 140.0),
+                               "preferred_speed": (0.16, 0.13, 0.19), "ramp_up": (0.25, 0.2, 0.35),
+                               "ramp_down": (0.2, 0.15, 0.3)},
+                    "traits": {"conflict_time": 0.8, "conflict_angle": 90.0}},
+}
+
+
+def person_params(profile: str = "nominal", rng=None, **fixed) -> PersonParams:
+    """The :class:`PersonParams` of a profile (:data:`PROFILES`).
+
+    Parameters
+    ----------
+    profile : str
+    rng : numpy.random.Generator, optional
+        Draw ``max_force``, ``gain``, ``preferred_speed``, ``ramp_up``, ``ramp_down`` uniformly in
+        the profile's ranges (five draws, in that order); None: the nominal values.
+    **fixed
+        Parameters given explicitly (e.g. ``max_force=5.0``): used as they are, not drawn (the draw
+        still happens, so the other draws stay the same).
+    """
+    try:
+        spec = PROFILES[profile]
+    except KeyError:
+        raise ConfigError(f"profile: expected one of {sorted(PROFILES)}, found {profile!r}") from None
+    values = {}
+    for name, (nominal, lo, hi) in spec["ranges"].items():
+        values[name] = nominal if rng is None else float(rng.uniform(lo, hi))
+    return PersonParams(**{**values, **spec["traits"], **fixed})
 
 
 @dataclass
@@ -173,8 +266,11 @@ class SimulatedPerson:
         Waypoints before the goal (m), only on the first engagement.
     impatient : bool
         Let go on the first engagement as soon as the robot heads toward the current waypoint on its
-        own (a partial demonstration).
+        own (a partial demonstration); the same as ``release="impatient"``.
     params : PersonParams, optional
+    release : {"recognised", "impatient", "goal"} or float
+        How the person lets go (:data:`RELEASES`); a number: abruptly (over 50 ms), that many
+        seconds after the first contact, and for good.
 
     Attributes
     ----------
@@ -182,7 +278,7 @@ class SimulatedPerson:
         ``(time, what)`` with ``what`` in ``"contact"`` (the hand takes the tool), ``"release"`` (the
         person decides to let go; the force ramps down), ``"let-go"`` (no contact any more),
         ``"re-engage"``, ``"done"``, ``"gave-up"``; and why it let go (``"takeover"``,
-        ``"on-goal"``, ``"impatient"``, ``"tired"``) just before ``"release"``.
+        ``"on-goal"``, ``"impatient"``, ``"tired"``, ``"abrupt"``) just before ``"release"``.
     """
 
     #: A :class:`~lfd_ds.actors.base.ForceSource` of three components that perceives the robot.
@@ -190,17 +286,29 @@ class SimulatedPerson:
     state_dependent = True
 
     def __init__(self, goal: npt.ArrayLike, start_time: float, *, via: Sequence[npt.ArrayLike] = (),
-                 impatient: bool = False, params: PersonParams | None = None):
+                 impatient: bool = False, params: PersonParams | None = None,
+                 release: str | float = "recognised"):
         self.goal = point3("goal", goal)
         self.via = tuple(point3(f"via[{i}]", w) for i, w in enumerate(via))
         st = float(start_time)
         if not (math.isfinite(st) and st >= 0):
             raise ConfigError(f"start_time: expected a finite time >= 0 (s), found {start_time!r}")
         self.start_time = st
-        self.impatient = bool(impatient)
         self.params = PersonParams() if params is None else params
         if not isinstance(self.params, PersonParams):
             raise ConfigError(f"params: expected PersonParams, found {type(params).__name__}")
+        if isinstance(release, str):
+            if release not in RELEASES:
+                raise ConfigError(f"release: expected one of {RELEASES} or a time (s), found {release!r}")
+            self.release_after = None
+        else:
+            r = float(release)
+            if not (math.isfinite(r) and r > 0):
+                raise ConfigError(f"release: expected one of {RELEASES} or a time > 0 (s), found {release!r}")
+            self.release_after = r
+        self.release = release
+        self.impatient = bool(impatient) or release == "impatient"
+        self.hands_over = release not in ("goal",) and self.release_after is None
         self.reset()
 
     def reset(self) -> None:
@@ -208,6 +316,7 @@ class SimulatedPerson:
         self.state = IDLE
         self.events: list[tuple[float, str]] = []
         self.engagements = 0
+        self._ramp_down = self.params.ramp_down
         self.envelope = 0.0
         self.force = [0.0, 0.0, 0.0]
         self._filtered = [0.0, 0.0, 0.0]
@@ -218,6 +327,8 @@ class SimulatedPerson:
         self._env_release = 0.0
         self._takeover = _Timer()
         self._ongoal = _Timer()
+        self._decoy: tuple[float, float, float] | None = None
+        self._push_dir = (0.0, 0.0, 0.0)
         self._wrong = _Timer()
         self._stall = _Timer()
         self.first_contact: float | None = None
@@ -239,9 +350,18 @@ class SimulatedPerson:
     def state_name(self) -> str:
         return STATES[self.state]
 
-    def wanted_velocity(self, x: Sequence[float]) -> list[float]:
-        """``v_h`` at ``x`` (m/s): toward the current waypoint at ``v_pref``, slowing near the goal."""
+    def _conflicting(self, t: float) -> bool:
+        return (self._decoy is not None and self.first_contact is not None
+                and t - self.first_contact < self.params.conflict_time)
+
+    def wanted_velocity(self, x: Sequence[float], t: float | None = None) -> list[float]:
+        """``v_h`` at ``x`` (m/s): toward the current waypoint at ``v_pref``, slowing near the goal
+        (toward the decoy while a conflicting person is still of two minds at time ``t``)."""
         p = self.params
+        if t is not None and self._conflicting(t):
+            e = [self._decoy[i] - x[i] for i in range(3)]
+            u, _ = unit3(e)
+            return [u[0] * p.preferred_speed, u[1] * p.preferred_speed, u[2] * p.preferred_speed]
         w = self._waypoints[0] if self._waypoints else self.goal
         e = [w[0] - x[0], w[1] - x[1], w[2] - x[2]]
         if len(self._waypoints) > 1:               # a via point: go through it at full speed
@@ -282,10 +402,11 @@ class SimulatedPerson:
         if not self.in_contact:
             return self._no_force()
         # desired force: velocity tracking, saturated, through the hand's lag
-        vh = self.wanted_velocity(x)
+        vh = self.wanted_velocity(x, t)
         cmd = clamp3([p.gain * (vh[i] - v[i]) for i in range(3)], p.max_force)
+        hand = self._styled(t, cmd)
         a = -math.expm1(-dt / p.force_time_constant)
-        self._filtered = [f + a * (c - f) for f, c in zip(self._filtered, cmd, strict=True)]
+        self._filtered = [f + a * (c - f) for f, c in zip(self._filtered, hand, strict=True)]
         if self.state == ENGAGING:
             self.envelope = min(1.0, (t - self._t_state) / p.ramp_up)
             if self.envelope >= 1.0:
@@ -293,7 +414,7 @@ class SimulatedPerson:
         if self.state == PUSHING:
             self._push(t, x, v, cmd, dt)
         if self.state == RELEASING:
-            self.envelope = self._env_release * max(0.0, 1.0 - (t - self._t_state) / p.ramp_down)
+            self.envelope = self._env_release * max(0.0, 1.0 - (t - self._t_state) / self._ramp_down)
             if self.envelope <= 0.0:
                 self.envelope = 0.0
                 self.state = WATCHING
@@ -308,6 +429,21 @@ class SimulatedPerson:
     def __call__(self, t: float, x: Sequence[float], x_dot: Sequence[float]) -> list[float]:
         """:meth:`update` (the :class:`~lfd_ds.actors.base.ForceSource` protocol)."""
         return self.update(t, x, x_dot)
+
+    def _styled(self, t: float, cmd: list[float]) -> list[float]:
+        """The hand's force after its style: bursts of a hesitant hand, push-pull of an oscillatory one."""
+        p = self.params
+        c = self.first_contact if self.first_contact is not None else t
+        out = cmd
+        if p.hesitation_period > 0.0:
+            phase = ((t - c) % p.hesitation_period) / p.hesitation_period
+            if phase >= p.hesitation_duty:
+                out = [p.hesitation_depth * a for a in out]
+        if p.oscillation > 0.0:
+            w = p.oscillation * math.sin(2.0 * math.pi * p.oscillation_hz * (t - c))
+            u = self._push_dir
+            out = [out[0] + w * u[0], out[1] + w * u[1], out[2] + w * u[2]]
+        return out
 
     def _no_force(self) -> list[float]:
         self.force = [0.0, 0.0, 0.0]
@@ -324,11 +460,18 @@ class SimulatedPerson:
             self.events.append((t, "contact"))
             self._waypoints = [*self.via, self.goal]
             self._impatient_now = self.impatient
+            g = self._waypoints[0]
+            self._push_dir = tuple(unit3([g[0] - x[0], g[1] - x[1], g[2] - x[2]])[0])
+            if p.conflict_time > 0.0:
+                a = math.radians(p.conflict_angle)
+                d = [g[0] - x[0], g[1] - x[1], g[2] - x[2]]
+                turned = (math.cos(a) * d[0] - math.sin(a) * d[1], math.sin(a) * d[0] + math.cos(a) * d[1], d[2])
+                self._decoy = (x[0] + turned[0], x[1] + turned[1], x[2] + turned[2])
         else:
             self.events.append((t, "re-engage"))
             self._waypoints = [self.goal]
             self._impatient_now = False
-        vh = self.wanted_velocity(x)
+        vh = self.wanted_velocity(x, t)
         self._filtered = clamp3([p.gain * (vh[i] - v[i]) for i in range(3)], p.max_force)
         self._takeover.held = self._ongoal.held = 0.0
 
@@ -338,9 +481,14 @@ class SimulatedPerson:
         self.state = RELEASING
         self._t_state = t
         self._env_release = self.envelope
+        self._ramp_down = ABRUPT_RAMP if why == "abrupt" else self.params.ramp_down
 
     def _push(self, t: float, x, v, cmd: list[float], dt: float) -> None:
         p = self.params
+        if self.release_after is not None and t - self.first_contact >= self.release_after:
+            self._release(t, "abrupt")
+            self.engagements = p.max_engagements            # gone for good
+            return
         while len(self._waypoints) > 1:                      # passed a via point?
             w = self._waypoints[0]
             if math.dist(w, x) < p.waypoint_radius:
@@ -354,11 +502,12 @@ class SimulatedPerson:
         cos = vu[0] * u[0] + vu[1] * u[1] + vu[2] * u[2]
         need = math.sqrt(cmd[0] ** 2 + cmd[1] ** 2 + cmd[2] ** 2)
         limit = p.impatient_cos if self._impatient_now else p.takeover_cos
-        vh = self.wanted_velocity(x)
+        vh = self.wanted_velocity(x, t)
         keep_up = speed >= p.takeover_keep_up * math.sqrt(vh[0] ** 2 + vh[1] ** 2 + vh[2] ** 2)
-        moving = speed > p.takeover_speed and cos > limit and keep_up
+        moving = speed > p.takeover_speed and cos > limit and keep_up and not self._conflicting(t)
         light = need < p.takeover_force
-        if self._takeover.update(moving and light, dt) >= p.takeover_time:
+        hands_over = self.hands_over or self._impatient_now
+        if self._takeover.update(moving and light and hands_over, dt) >= p.takeover_time:
             self._release(t, "impatient" if self._impatient_now else "takeover")
             return
         if self._ongoal.update(math.dist(self.goal, x) < p.goal_radius, dt) >= p.takeover_time:

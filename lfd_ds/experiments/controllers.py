@@ -96,6 +96,7 @@ ADMITTANCE = {"mass": 6.0, "damping": 60.0, "max_acceleration": 1.0, "max_veloci
 #: Controllers :func:`make_controller` knows: name -> description.
 CONTROLLERS = {
     "proposed": "guidance detection + admittance (M 6, D 60) + task adaptation, x_d = x_t + x_a (eq. 12)",
+    "paper": "the paper's method as published: the same detector, admittance and task adaptation, no guards",
     "admittance-low": "fixed admittance M 6, D 20 (h = 1, no detection) + task adaptation",
     "admittance-high": "fixed admittance M 6, D 200 (h = 1, no detection) + task adaptation",
     "impedance": "fixed impedance M 6, D 60 (no detection) + task adaptation",
@@ -182,7 +183,7 @@ def controller_config(name: str, adaptation_gain: float | None = None) -> Contro
         raise ConfigError(f"controller: expected one of {sorted(CONTROLLERS)}, found {name!r}")
     gain = DEFAULT_GAIN if adaptation_gain is None else float(adaptation_gain)
     common = {"name": name, "description": CONTROLLERS[name], "adaptation_gain": gain}
-    if name == "proposed":
+    if name in ("proposed", "paper"):
         return ControllerConfig(kind="detector", detector=DETECTOR, admittance=ADMITTANCE, **common)
     if name in ("admittance-low", "admittance-high"):
         damping = 20.0 if name == "admittance-low" else 200.0

@@ -19,6 +19,7 @@ from lfd_ds.experiments.controllers import ControllerConfig
 from lfd_ds.experiments.report.figures import plot_session_axes
 from lfd_ds.experiments.report.metrics import SessionMetrics
 from lfd_ds.experiments.scenarios import Scenario
+from lfd_ds.experiments.trial import Trial
 
 __all__ = ["SessionResult"]
 
@@ -33,6 +34,9 @@ class SessionResult:
     Attributes
     ----------
     scenario : Scenario
+        The scenario as written.
+    trial : Trial
+        The scenario drawn for the seed: the times, people, disturbances and faults that ran.
     controller : str
         Name of the controller.
     config : ControllerConfig
@@ -75,6 +79,7 @@ class SessionResult:
     """
 
     scenario: Scenario
+    trial: Trial
     controller: str
     config: ControllerConfig
     seed: int
@@ -120,7 +125,7 @@ class SessionResult:
         arrays = {k: getattr(self, k) for k in (
             "t", "x", "x_dot", "joints", "x_dot_desired", "x_dot_task", "x_dot_admittance", "force_sensed",
             "force_human", "force_disturbance", "h", "energy", "beliefs", "person", "person_state")}
-        meta = {"scenario": self.scenario.as_dict(), "controller": self.controller,
+        meta = {"scenario": self.scenario.as_dict(), "trial": self.trial.as_dict(), "controller": self.controller,
                 "controller_config": self.config.as_dict(), "seed": self.seed, "dt": self.dt,
                 "task_names": list(self.task_names), "phases": self.phases,
                 "metrics": None if self.metrics is None else self.metrics.to_dict()}

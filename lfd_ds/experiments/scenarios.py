@@ -1,411 +1,608 @@
-"""Session scenarios as data: phases, the person's scripts, disturbances and the sensor, seeded.
+"""Scenarios as data that users write: TOML files, or the same names as keyword arguments.
 
-A :class:`Scenario` is what :func:`lfd_ds.experiments.session.run_session` plays on the simulated UR5:
+A scenario says what happens in a session: where the robot starts and which task it runs, when
+simulated people take the tool and where they want it, what disturbs the robot, how its F/T
+sensor and its velocity loop fail, what a seed varies, and what the run is expected to achieve.
+``lfd-ds session --scenario FILE.toml`` runs one; ``fig13`` and ``short`` ship as files of this
+format (``scenarios/``), and the campaign's suites are folders of them (``scenarios/suites/``).
 
-* ``phases``: alternating *autonomous* phases (the robot runs its task alone: the paper's stiff
-  leader, and after a guidance the proactive follower finishing the task) and *guidance* phases
-  (a :class:`PersonScript`: a simulated person takes the tool at ``start`` and guides it to the
-  attractor of the phase's task). A guidance phase lasts from the first contact to the moment the
-  person finally lets go, which the closed loop decides; the autonomous phase after it runs until
-  the next guidance starts (or the end);
-* ``disturbances``: impacts and vibrations (:class:`DisturbanceSpec`) at fixed times, placed where
-  the robot works alone;
-* ``sensor``: the wrist F/T chain (:class:`~lfd_ds.robots.ft_sensor.FTSensorModel`), which carries the
-  sensor noise and bias.
+File format (every key optional unless marked; unknown keys and bad values are refused with
+one line naming the file, the key, what was expected and what was found)::
 
-Two scenarios ship (:func:`build_scenario`):
+    name = "example"                 # default: the file's stem
+    description = "..."
+    family = "sensor"                # for the campaign's tables (default "custom")
+    level = "bias 5 N"               # idem (default: the name)
+    duration = 30.0                  # s, required
+    start = "retreat"                # a task (its start box) or [x, y, z] (m, base frame)
+    task = "retreat"                 # the task the robot runs first; "none": hold still (null DS)
+    seed_variation = true            # whether --seed draws the variations of [variation]
 
-``"fig13"`` (default)
-    The story of Fig. 13 of Khoramshahi & Billard (2020), Sec. 6.3, in 38 s: retreat under
-    impacts, vibration and sensor noise; guidance to reach-left, recognised, finished alone; a
-    partial demonstration toward reach-right that first looks like retreat (the person lifts the
-    tool toward the middle and lets go too early), recognised wrongly, corrected by a second,
-    direct push, then finished alone; disturbances between the guidances.
-``"short"``
-    For tests: retreat with disturbances, then one guidance to reach-left, 14 s.
+    [[guidance]]                     # a simulated person takes the tool
+    name = "guidance to reach-left"  # for the report (default from the goal)
+    start = 10.0                     # s, required
+    goal = "reach-left"              # a task (its attractor) or [x, y, z] (m), required
+    max_force = 15.0                 # N (default: the profile's; a given value is not varied)
+    profile = "nominal"              # nominal | hesitant | oscillatory | conflicting | weak | strong
+    release = "recognised"           # recognised | impatient | goal | seconds after the contact
+    via = [[0.0, -0.45, 0.30]]       # via points, in order (first engagement only)
 
-A seed draws the variations (a numpy Generator): disturbance times (+-0.3 s), sizes (+-20 %),
-directions and vibration frequencies; guidance start times (+-0.5 s); the person's force limit,
-preferred speed, gain and ramps; the robot's start inside the retreat task's start region;
-the sensor noise stream (through the simulator's seed). ``seed=None`` gives the nominal values.
+    [[disturbance]]
+    kind = "impact"                  # impact | shove | vibration | wobble | noise
+    start = 4.0                      # s, required
+    end = 6.5                        # s: the window of vibration, wobble, noise, or of a train
+    magnitude = 40.0                 # N: peak (impact, shove), amplitude (vibration, wobble), RMS (noise)
+    direction = "random"             # or [x, y, z]
+    frequency = 12.0                 # Hz: vibration and wobble; corner frequency of noise
+    duration = 0.02                  # s, one impact or shove
+    rate = 2.0                       # impacts or shoves per s within [start, end] (a train)
+    rebound = 0.3                    # impact: relative size of the rebound lobe
+    phase = [0.0, 2.1, 4.2]          # vibration: phase per axis (rad)
+
+    [sensor]                         # the wrist F/T reading the controller sees
+    noise = 0.5                      # N RMS per axis (torque_noise: N m)
+    zeroing = 0.3                    # N: std of the offset an imperfect zeroing leaves, per run
+    bias = [0.0, 0.0, 0.0]           # N, constant offset (a fault)
+    drift = [0.0, 0.0, 0.0]          # N/s (a fault)
+    spike_rate = 0.0                 # fraction of ticks with a spike of spike_magnitude (N)
+    spike_magnitude = 100.0
+    nan_rate = 0.0                   # fraction of ticks with a non-finite sample
+    dropout_rate = 0.0               # fraction of ticks where the previous sample repeats
+
+    [robot]
+    command_delay = 0.0              # s, transport delay of velocity commands
+    velocity_lag = 0.0               # s, time constant of a first-order lag of the velocity loop
+
+    [variation]                      # what a seed draws (when seed_variation = true)
+    start = [0.0, 0.0, 0.0]          # m: half-widths of a point start (a task start: its whole box)
+    guidance_start = 0.5             # s
+    via = 0.015                      # m
+    person = true                    # the person's force, gain, speed and ramps in its profile's ranges
+    disturbance_start = 0.3          # s
+    disturbance_magnitude = 0.2      # relative
+    disturbance_direction = true     # given directions become random ones
+    vibration_frequency = [10.0, 25.0]   # Hz (default: not varied)
+
+    [expect]                         # targets; false disables one
+    tasks = ["reach-left"]           # the recognised sequence (default: not checked)
+    false_detections = 0
+    max_deviation_m = 0.005
+    detection_latency_s = 1.0
+    goal_error_m = 0.02
+    wrong_switches = 0               # per guidance
+    final_error_m = 0.01             # per autonomous phase with a task
+
+The sensor's noise and zeroing are its nominal imperfections (kept in the reference run); its
+bias, drift, spikes, NaN and dropouts and the robot's delay and lag are faults (removed from the
+reference run, together with the disturbances). :meth:`Scenario.draw` turns a scenario and a
+seed into a :class:`~lfd_ds.experiments.trial.Trial`, the concrete run.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
-from dataclasses import dataclass, field, replace
+import os
+import sys
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
 
-import numpy as np
-
-from lfd_ds.actors.disturbances import DisturbanceSchedule, Impact, Vibration
-from lfd_ds.actors.person import PersonParams
+from lfd_ds._io import data_dir
+from lfd_ds.actors.person import PROFILES, RELEASES
 from lfd_ds.errors import ConfigError
-from lfd_ds.robots.ft_sensor import FTSensorModel
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - Python 3.10
+    import tomli as tomllib
 
 __all__ = [
-    "DisturbanceSpec",
-    "PersonScript",
-    "Phase",
     "Scenario",
-    "build_scenario",
-    "SCENARIOS",
-    "DEFAULT_SENSOR",
+    "GuidanceSpec",
+    "DisturbanceSpec",
+    "SensorSpec",
+    "RobotSpec",
+    "Variation",
+    "Expectations",
+    "load_scenario",
+    "scenarios_dir",
+    "shipped_scenarios",
+    "DISTURBANCE_KINDS",
+    "NO_TASK",
 ]
 
-KINDS = ("autonomous", "guidance")
+DISTURBANCE_KINDS = ("impact", "shove", "vibration", "wobble", "noise")
+#: ``task = "none"``: the robot holds still (the null DS) until someone guides it.
+NO_TASK = "none"
+_DEFAULT_DURATION = {"impact": 0.015, "shove": 0.3}
+_DEFAULT_FREQUENCY = {"vibration": 15.0, "wobble": 0.5, "noise": 10.0}
 
-#: F/T chain of the sessions: white noise 0.5 N / 0.02 N m per sample (five times the FT 300's
-#: figure: a noisy shop floor) and an imperfect zeroing (bias of 0.3 N / 0.01 N m standard
-#: deviation, drawn per run). No dead-zone and no low-pass, unlike the authors' chain
-#: (``FTSensorModel.authors()``: 5 N dead-zone): here the guidance detector alone has to reject
-#: the disturbances, which is the claim under test.
-DEFAULT_SENSOR = FTSensorModel(force_noise=0.5, torque_noise=0.02, force_bias=0.3, torque_bias=0.01)
+
+class _Where:
+    """Builds the one-line errors: ``<where>: key 'k': expected ..., found ...``."""
+
+    def __init__(self, where: str):
+        self.where = where
+
+    def fail(self, key: str, expected: str, found) -> ConfigError:
+        return ConfigError(f"{self.where}: key {key!r}: expected {expected}, found {found!r}")
+
+    def keys(self, data, allowed: Sequence[str], prefix: str = "") -> dict:
+        if not isinstance(data, Mapping):
+            raise self.fail(prefix.rstrip(".") or "(top)", "a table", data)
+        unknown = sorted(set(data) - set(allowed))
+        if unknown:
+            raise self.fail(prefix + unknown[0], f"one of {sorted(allowed)}", unknown[0])
+        return dict(data)
+
+    def number(self, key: str, v, *, low: float | None = None, positive: bool = False,
+               integer: bool = False) -> float:
+        ok = isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+        if ok and integer:
+            ok = float(v).is_integer()
+        if ok and positive:
+            ok = v > 0
+        if ok and low is not None:
+            ok = v >= low
+        if not ok:
+            kind = "an integer" if integer else "a number"
+            cond = " > 0" if positive else (f" >= {low:g}" if low is not None else "")
+            raise self.fail(key, f"{kind}{cond}", v)
+        return int(v) if integer else float(v)
+
+    def point(self, key: str, v) -> tuple[float, float, float]:
+        if not (isinstance(v, (list, tuple)) and len(v) == 3):
+            raise self.fail(key, "3 numbers [x, y, z]", v)
+        return tuple(self.number(key, a) for a in v)
+
+    def choice(self, key: str, v, options: Sequence[str]) -> str:
+        if v not in options:
+            raise self.fail(key, f"one of {list(options)}", v)
+        return v
+
+    def fraction(self, key: str, v) -> float:
+        x = self.number(key, v, low=0.0)
+        if x > 1.0:
+            raise self.fail(key, "a fraction in [0, 1]", v)
+        return x
+
+
+def _task_or_point(w: _Where, key: str, v):
+    if isinstance(v, str):
+        if not v:
+            raise w.fail(key, "a task name or [x, y, z]", v)
+        return v
+    return w.point(key, v)
+
+
+@dataclass(frozen=True)
+class GuidanceSpec:
+    """A simulated person taking the tool (``[[guidance]]``); see the module docstring."""
+
+    start: float
+    goal: str | tuple[float, float, float]
+    max_force: float | None = None
+    profile: str = "nominal"
+    release: str | float = "recognised"
+    via: tuple[tuple[float, float, float], ...] = ()
+    name: str = ""
+
+    KEYS = ("start", "goal", "max_force", "profile", "release", "via", "name")
+
+    @classmethod
+    def from_dict(cls, data, where: str = "guidance") -> GuidanceSpec:
+        w = _Where(where)
+        d = w.keys(data, cls.KEYS)
+        for req in ("start", "goal"):
+            if req not in d:
+                raise w.fail(req, "a value (required)", None)
+        return cls(**d)
+
+    def __post_init__(self):
+        w = _Where("guidance")
+        set_ = object.__setattr__
+        set_(self, "start", w.number("start", self.start, low=0.0))
+        set_(self, "goal", _task_or_point(w, "goal", self.goal))
+        if self.max_force is not None:
+            set_(self, "max_force", w.number("max_force", self.max_force, positive=True))
+        w.choice("profile", self.profile, sorted(PROFILES))
+        if isinstance(self.release, str):
+            w.choice("release", self.release, RELEASES)
+        else:
+            set_(self, "release", w.number("release", self.release, positive=True))
+        if not isinstance(self.via, (list, tuple)):
+            raise w.fail("via", "a list of [x, y, z] points", self.via)
+        set_(self, "via", tuple(w.point("via", p) for p in self.via))
+        if not isinstance(self.name, str):
+            raise w.fail("name", "a string", self.name)
+
+    @property
+    def goal_task(self) -> str | None:
+        """The goal's task name, or None for a point goal."""
+        return self.goal if isinstance(self.goal, str) else None
+
+    def label(self) -> str:
+        if self.name:
+            return self.name
+        g = self.goal if isinstance(self.goal, str) else "[" + ", ".join(f"{a:.2f}" for a in self.goal) + "]"
+        return f"guidance to {g}"
 
 
 @dataclass(frozen=True)
 class DisturbanceSpec:
-    """One disturbance of a scenario.
-
-    Attributes
-    ----------
-    kind : {"impact", "vibration"}
-    start, duration : float
-        Window (s). An impact's duration is its first lobe (5-20 ms).
-    amplitude : float
-        Peak force of an impact, or the norm of a vibration's per-axis amplitudes (N).
-    direction : (float, float, float)
-        Impact direction, or the relative per-axis amplitudes of a vibration.
-    frequency : float
-        Vibration frequency (Hz); unused for impacts.
-    rebound : float
-        Relative size of an impact's rebound lobe.
-    phase : (float, float, float)
-        Vibration phase per axis (rad).
-    """
+    """A disturbance (``[[disturbance]]``); see the module docstring for the meaning of each key."""
 
     kind: str
     start: float
-    duration: float
-    amplitude: float
-    direction: tuple[float, float, float] = (1.0, 0.0, 0.0)
-    frequency: float = 0.0
-    rebound: float = 0.0
-    phase: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    end: float | None = None
+    magnitude: float = 40.0
+    direction: str | tuple[float, float, float] = "random"
+    frequency: float | None = None
+    duration: float | None = None
+    rate: float | None = None
+    rebound: float | None = None
+    phase: tuple[float, float, float] | None = None
+
+    KEYS = ("kind", "start", "end", "magnitude", "direction", "frequency", "duration", "rate", "rebound",
+            "phase")
+
+    @classmethod
+    def from_dict(cls, data, where: str = "disturbance") -> DisturbanceSpec:
+        w = _Where(where)
+        d = w.keys(data, cls.KEYS)
+        for req in ("kind", "start"):
+            if req not in d:
+                raise w.fail(req, "a value (required)", None)
+        return cls(**d)
 
     def __post_init__(self):
-        if self.kind not in ("impact", "vibration"):
-            raise ConfigError(f"DisturbanceSpec.kind: expected 'impact' or 'vibration', found {self.kind!r}")
-        self.build()  # validates
-
-    def build(self) -> Impact | Vibration:
-        """The force generator (an :class:`~lfd_ds.actors.disturbances.Impact` or a
-        :class:`~lfd_ds.actors.disturbances.Vibration`)."""
-        if self.kind == "impact":
-            return Impact(self.start, self.duration, self.amplitude, self.direction, rebound=self.rebound)
-        d = np.asarray(self.direction, dtype=float)
-        n = float(np.linalg.norm(d))
-        if not n > 0:
-            raise ConfigError(f"DisturbanceSpec.direction: expected a non-zero vector, "
-                              f"found {self.direction}")
-        amp = tuple(float(a) for a in np.abs(d) / n * self.amplitude)
-        return Vibration(self.start, self.duration, amp, self.frequency, phase=self.phase,
-                         fade=min(0.1, self.duration / 2))
+        w = _Where(f"disturbance ({self.kind})")
+        set_ = object.__setattr__
+        w.choice("kind", self.kind, DISTURBANCE_KINDS)
+        set_(self, "start", w.number("start", self.start, low=0.0))
+        set_(self, "magnitude", w.number("magnitude", self.magnitude, positive=True))
+        if self.direction != "random":
+            d = w.point("direction", self.direction)
+            if math.hypot(*d) == 0.0:
+                raise w.fail("direction", "a non-zero vector or \"random\"", list(d))
+            set_(self, "direction", d)
+        if self.duration is None:
+            set_(self, "duration", _DEFAULT_DURATION.get(self.kind))
+        if self.duration is not None:
+            set_(self, "duration", w.number("duration", self.duration, positive=True))
+        if self.frequency is None:
+            set_(self, "frequency", _DEFAULT_FREQUENCY.get(self.kind))
+        if self.frequency is not None:
+            set_(self, "frequency", w.number("frequency", self.frequency, positive=True))
+        if self.rebound is None:
+            set_(self, "rebound", 0.3 if self.kind == "impact" else 0.0)
+        set_(self, "rebound", w.fraction("rebound", self.rebound))
+        if self.phase is not None:
+            set_(self, "phase", w.point("phase", self.phase))
+        windowed = self.kind in ("vibration", "wobble", "noise")
+        if self.rate is not None:
+            if windowed:
+                raise w.fail("rate", "no rate for a vibration, wobble or noise (use end)", self.rate)
+            set_(self, "rate", w.number("rate", self.rate, positive=True))
+        if self.end is None:
+            if windowed or self.rate is not None:
+                raise w.fail("end", "the end of the window (s)", None)
+        else:
+            set_(self, "end", w.number("end", self.end))
+            if self.end <= self.start:
+                raise w.fail("end", f"a time after start = {self.start:g} s", self.end)
 
     @property
-    def end(self) -> float:
-        return self.build().end
-
-    def as_dict(self) -> dict:
-        return {"kind": self.kind, "start": self.start, "end": self.end, "duration": self.duration,
-                "amplitude_N": self.amplitude, "direction": list(self.direction),
-                "frequency_Hz": self.frequency, "rebound": self.rebound}
+    def last_end(self) -> float:
+        """The latest time this disturbance can act until (s), before any variation."""
+        if self.end is not None:
+            return self.end + (self.duration or 0.0) * 2
+        return self.start + (self.duration or 0.0) * 2
 
 
 @dataclass(frozen=True)
-class PersonScript:
-    """What the simulated person does in a guidance phase.
+class SensorSpec:
+    """The wrist F/T reading (``[sensor]``): nominal noise and zeroing, and faults."""
 
-    Attributes
-    ----------
-    via : tuple of (float, float, float)
-        Waypoints (m, base frame) on the way to the goal, first engagement only.
-    impatient : bool
-        Let go as soon as the robot heads toward the current waypoint on its own (partial
-        demonstration); the person re-engages when the robot then goes the wrong way.
-    params : PersonParams
-    """
+    noise: float = 0.5
+    torque_noise: float = 0.02
+    zeroing: float = 0.3
+    torque_zeroing: float = 0.01
+    bias: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    drift: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    spike_rate: float = 0.0
+    spike_magnitude: float = 100.0
+    nan_rate: float = 0.0
+    dropout_rate: float = 0.0
 
-    via: tuple[tuple[float, float, float], ...] = ()
-    impatient: bool = False
-    params: PersonParams = field(default_factory=PersonParams)
-
-    def as_dict(self) -> dict:
-        return {"via": [list(v) for v in self.via], "impatient": self.impatient,
-                "params": self.params.as_dict()}
-
-
-@dataclass(frozen=True)
-class Phase:
-    """One phase of a scenario.
-
-    Attributes
-    ----------
-    name : str
-    kind : {"autonomous", "guidance"}
-    task : str
-        The intended task: the one the robot should run (autonomous) or the one the person shows
-        (guidance; the person's goal is its attractor).
-    start : float
-        Planned start (s): when the person takes the tool (guidance). An autonomous phase starts
-        when the previous guidance ends (the first one at 0); its ``start`` is informative.
-    person : PersonScript or None
-        Guidance phases only.
-    """
-
-    name: str
-    kind: str
-    task: str
-    start: float
-    person: PersonScript | None = None
+    @classmethod
+    def from_dict(cls, data, where: str = "sensor") -> SensorSpec:
+        return cls(**_Where(where).keys(data, [f.name for f in dataclasses.fields(cls)]))
 
     def __post_init__(self):
-        if self.kind not in KINDS:
-            raise ConfigError(f"phase {self.name!r}: kind: expected one of {KINDS}, found {self.kind!r}")
-        if (self.kind == "guidance") != (self.person is not None):
-            raise ConfigError(f"phase {self.name!r}: expected a PersonScript exactly for guidance phases")
-        if not (math.isfinite(self.start) and self.start >= 0):
-            raise ConfigError(f"phase {self.name!r}: start: expected a time >= 0 (s), found {self.start!r}")
+        w = _Where("sensor")
+        set_ = object.__setattr__
+        for name in ("noise", "torque_noise", "zeroing", "torque_zeroing", "spike_magnitude"):
+            set_(self, name, w.number(name, getattr(self, name), low=0.0))
+        for name in ("spike_rate", "nan_rate", "dropout_rate"):
+            set_(self, name, w.fraction(name, getattr(self, name)))
+        set_(self, "bias", w.point("bias", self.bias))
+        set_(self, "drift", w.point("drift", self.drift))
+
+    @property
+    def has_faults(self) -> bool:
+        return (any(self.bias) or any(self.drift) or self.spike_rate > 0 or self.nan_rate > 0
+                or self.dropout_rate > 0)
+
+    def without_faults(self) -> SensorSpec:
+        return dataclasses.replace(self, bias=(0.0, 0.0, 0.0), drift=(0.0, 0.0, 0.0), spike_rate=0.0,
+                                   nan_rate=0.0, dropout_rate=0.0)
+
+
+@dataclass(frozen=True)
+class RobotSpec:
+    """Faults of the robot's velocity loop (``[robot]``)."""
+
+    command_delay: float = 0.0
+    velocity_lag: float = 0.0
+
+    @classmethod
+    def from_dict(cls, data, where: str = "robot") -> RobotSpec:
+        return cls(**_Where(where).keys(data, ("command_delay", "velocity_lag")))
+
+    def __post_init__(self):
+        w = _Where("robot")
+        for name in ("command_delay", "velocity_lag"):
+            object.__setattr__(self, name, w.number(name, getattr(self, name), low=0.0))
+
+    @property
+    def has_faults(self) -> bool:
+        return self.command_delay > 0 or self.velocity_lag > 0
+
+
+@dataclass(frozen=True)
+class Variation:
+    """What a seed draws (``[variation]``), in this order: the start, every guidance's start, every
+    via point, every person's parameters, then each disturbance (start, magnitude, direction,
+    vibration frequency and phases)."""
+
+    start: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    guidance_start: float = 0.5
+    via: float = 0.015
+    person: bool = True
+    disturbance_start: float = 0.3
+    disturbance_magnitude: float = 0.2
+    disturbance_direction: bool = True
+    vibration_frequency: tuple[float, float] | None = None
+
+    @classmethod
+    def from_dict(cls, data, where: str = "variation") -> Variation:
+        return cls(**_Where(where).keys(data, [f.name for f in dataclasses.fields(cls)]))
+
+    def __post_init__(self):
+        w = _Where("variation")
+        set_ = object.__setattr__
+        set_(self, "start", tuple(w.number("start", a, low=0.0) for a in w.point("start", self.start)))
+        for name in ("guidance_start", "via", "disturbance_start"):
+            set_(self, name, w.number(name, getattr(self, name), low=0.0))
+        set_(self, "disturbance_magnitude", w.fraction("disturbance_magnitude", self.disturbance_magnitude))
+        for name in ("person", "disturbance_direction"):
+            if not isinstance(getattr(self, name), bool):
+                raise w.fail(name, "true or false", getattr(self, name))
+        if self.vibration_frequency is not None:
+            v = self.vibration_frequency
+            if not (isinstance(v, (list, tuple)) and len(v) == 2):
+                raise w.fail("vibration_frequency", "[low, high] (Hz)", v)
+            lo, hi = (w.number("vibration_frequency", a, positive=True) for a in v)
+            if lo > hi:
+                raise w.fail("vibration_frequency", "low <= high", list(v))
+            set_(self, "vibration_frequency", (lo, hi))
+
+
+@dataclass(frozen=True)
+class Expectations:
+    """The targets of a run (``[expect]``); None (``false`` in a file) turns one off."""
+
+    tasks: tuple[str, ...] | None = None
+    false_detections: int | None = 0
+    max_deviation_m: float | None = 0.005
+    detection_latency_s: float | None = 1.0
+    goal_error_m: float | None = 0.02
+    wrong_switches: int | None = 0
+    final_error_m: float | None = 0.01
+
+    @classmethod
+    def from_dict(cls, data, where: str = "expect") -> Expectations:
+        d = _Where(where).keys(data, [f.name for f in dataclasses.fields(cls)])
+        return cls(**{k: (None if v is False else v) for k, v in d.items()})
+
+    def __post_init__(self):
+        w = _Where("expect")
+        if self.tasks is not None:
+            if not (isinstance(self.tasks, (list, tuple)) and all(isinstance(t, str) for t in self.tasks)):
+                raise w.fail("tasks", "a list of task names", self.tasks)
+            object.__setattr__(self, "tasks", tuple(self.tasks))
+        for name in ("false_detections", "wrong_switches"):
+            v = getattr(self, name)
+            if v is not None:
+                object.__setattr__(self, name, w.number(name, v, low=0.0, integer=True))
+        for name in ("max_deviation_m", "detection_latency_s", "goal_error_m", "final_error_m"):
+            v = getattr(self, name)
+            if v is not None:
+                object.__setattr__(self, name, w.number(name, v, positive=True))
+
+
+def _coerce(cls, value, where: str):
+    """``value`` as a ``cls`` spec (from a mapping); errors name ``where``."""
+    if isinstance(value, cls):
+        return value
+    try:
+        return cls.from_dict(value, where)
+    except ConfigError as exc:
+        msg = str(exc)
+        raise ConfigError(msg if msg.startswith(where) else f"{where}: {msg.split(': ', 1)[-1]}") from None
+    except TypeError as exc:
+        raise ConfigError(f"{where}: {exc}") from None
 
 
 @dataclass(frozen=True)
 class Scenario:
-    """A scripted session (see the module docstring).
+    """A session scenario: the file format of the module docstring, as a Python object.
 
-    Attributes
-    ----------
-    name, description : str
-    duration : float
-        Simulated time (s).
-    initial_task : str
-        The task the robot starts in (its belief is 1 on it).
-    start_position : (float, float, float)
-        TCP start (m, base frame), at rest.
-    phases : tuple of Phase
-    disturbances : tuple of DisturbanceSpec
-    sensor : FTSensorModel
-    seed : int or None
-        The seed the variations were drawn with (also seeds the sensor noise).
+    Built from a file (:func:`load_scenario`, :meth:`from_file`), a mapping (:meth:`from_dict`)
+    or keyword arguments with the same names (nested tables as dicts or spec objects)::
+
+        Scenario(name="bias", duration=12.0, start="retreat", task="retreat",
+                 sensor={"bias": [5.0, 0.0, 0.0]}, expect={"tasks": []})
     """
 
     name: str
-    description: str
     duration: float
-    initial_task: str
-    start_position: tuple[float, float, float]
-    phases: tuple[Phase, ...]
-    disturbances: tuple[DisturbanceSpec, ...] = ()
-    sensor: FTSensorModel = DEFAULT_SENSOR
-    seed: int | None = None
+    start: str | tuple[float, float, float] = "retreat"
+    task: str = "retreat"
+    seed_variation: bool = True
+    description: str = ""
+    family: str = "custom"
+    level: str = ""
+    guidance: tuple[GuidanceSpec, ...] = ()
+    disturbance: tuple[DisturbanceSpec, ...] = ()
+    sensor: SensorSpec = field(default_factory=SensorSpec)
+    robot: RobotSpec = field(default_factory=RobotSpec)
+    variation: Variation = field(default_factory=Variation)
+    expect: Expectations = field(default_factory=Expectations)
+    path: Path | None = field(default=None, compare=False)
+
+    TOP_KEYS = ("name", "description", "family", "level", "duration", "start", "task", "seed_variation",
+                "guidance", "disturbance", "sensor", "robot", "variation", "expect")
 
     def __post_init__(self):
-        if not (math.isfinite(self.duration) and self.duration > 0):
-            raise ConfigError(f"scenario {self.name!r}: duration: expected > 0 (s), found {self.duration!r}")
-        if not self.phases or self.phases[0].kind != "autonomous" or self.phases[0].task != self.initial_task:
-            raise ConfigError(f"scenario {self.name!r}: expected the first phase to be autonomous on the "
-                              f"initial task {self.initial_task!r}")
-        for a, b in zip(self.phases, self.phases[1:], strict=False):
-            if a.kind == b.kind:
-                raise ConfigError(f"scenario {self.name!r}: expected autonomous and guidance phases to "
-                                  f"alternate, found {a.name!r} and {b.name!r} both {a.kind}")
-            if a.kind == "guidance" and b.task != a.task:
-                raise ConfigError(f"scenario {self.name!r}: the phase after guidance {a.name!r} should run "
-                                  f"its task {a.task!r}, found {b.task!r}")
-        starts = [p.start for p in self.guidance_phases]
+        where = f"scenario file {str(self.path)!r}" if self.path is not None else f"scenario {self.name!r}"
+        w = _Where(where)
+        set_ = object.__setattr__
+        if not (isinstance(self.name, str) and self.name):
+            raise w.fail("name", "a non-empty string", self.name)
+        set_(self, "duration", w.number("duration", self.duration, positive=True))
+        set_(self, "start", _task_or_point(w, "start", self.start))
+        if not (isinstance(self.task, str) and self.task):
+            raise w.fail("task", "a task name or \"none\"", self.task)
+        for name in ("seed_variation",):
+            if not isinstance(getattr(self, name), bool):
+                raise w.fail(name, "true or false", getattr(self, name))
+        for name in ("description", "family", "level"):
+            if not isinstance(getattr(self, name), str):
+                raise w.fail(name, "a string", getattr(self, name))
+        if not self.level:
+            set_(self, "level", self.name)
+        if not isinstance(self.guidance, (list, tuple)):
+            raise w.fail("guidance", "an array of tables [[guidance]]", self.guidance)
+        if not isinstance(self.disturbance, (list, tuple)):
+            raise w.fail("disturbance", "an array of tables [[disturbance]]", self.disturbance)
+        set_(self, "guidance", tuple(_coerce(GuidanceSpec, g, f"{where}: guidance[{i}]")
+                                     for i, g in enumerate(self.guidance)))
+        set_(self, "disturbance", tuple(_coerce(DisturbanceSpec, d, f"{where}: disturbance[{i}]")
+                                        for i, d in enumerate(self.disturbance)))
+        for name, cls in (("sensor", SensorSpec), ("robot", RobotSpec), ("variation", Variation),
+                          ("expect", Expectations)):
+            set_(self, name, _coerce(cls, getattr(self, name), f"{where}: {name}"))
+        starts = [g.start for g in self.guidance]
         if starts != sorted(starts) or any(s >= self.duration for s in starts):
-            raise ConfigError(f"scenario {self.name!r}: expected increasing guidance starts inside the "
-                              f"duration, found {starts}")
-        for d in self.disturbances:
-            if d.end > self.duration:
-                raise ConfigError(f"scenario {self.name!r}: disturbance at {d.start} s ends after the "
-                                  f"duration {self.duration} s")
-            for g in self.guidance_phases:
-                if d.end > g.start - 1.0 and d.start < g.start + 1.0:
-                    raise ConfigError(f"scenario {self.name!r}: disturbance {d.kind} at {d.start:.2f} s is "
-                                      f"within 1 s of the guidance starting at {g.start:.2f} s")
+            raise w.fail("guidance", f"increasing start times inside the duration ({self.duration:g} s)", starts)
+        for i, d in enumerate(self.disturbance):
+            if d.start >= self.duration or (d.end is not None and d.end > self.duration):
+                raise w.fail(f"disturbance[{i}]", f"a window inside the duration ({self.duration:g} s)",
+                             [d.start, d.end])
 
+    # -- construction ----------------------------------------------------------------------------
+    @classmethod
+    def from_dict(cls, data: Mapping, *, path: Path | None = None, name: str | None = None) -> Scenario:
+        """A scenario from a mapping with the file's keys (``name`` defaults to ``name``)."""
+        where = f"scenario file {str(path)!r}" if path is not None else "scenario"
+        d = _Where(where).keys(data, cls.TOP_KEYS)
+        if "duration" not in d:
+            raise _Where(where).fail("duration", "a number > 0 (s, required)", None)
+        d.setdefault("name", name or (path.stem if path is not None else "scenario"))
+        return cls(**d, path=path)
+
+    @classmethod
+    def from_file(cls, path: str | os.PathLike) -> Scenario:
+        """Read and validate a scenario file (``.toml``)."""
+        p = Path(path)
+        if not p.is_file():
+            raise ConfigError(f"scenario file {str(p)!r}: expected an existing file, found nothing there")
+        try:
+            with open(p, "rb") as fh:
+                data = tomllib.load(fh)
+        except tomllib.TOMLDecodeError as exc:
+            raise ConfigError(f"scenario file {str(p)!r}: expected valid TOML, found a syntax error "
+                              f"({exc})") from exc
+        return cls.from_dict(data, path=p)
+
+    def replace(self, **changes) -> Scenario:
+        """A copy with some fields changed (nested tables as dicts or specs)."""
+        return dataclasses.replace(self, **changes)
+
+    # -- questions ---------------------------------------------------------------------------------
     @property
-    def guidance_phases(self) -> tuple[Phase, ...]:
-        return tuple(p for p in self.phases if p.kind == "guidance")
+    def initial_task(self) -> str | None:
+        """The task the robot runs first; None for ``task = "none"``."""
+        return None if self.task == NO_TASK else self.task
 
     @property
     def tasks(self) -> tuple[str, ...]:
         """Every task the scenario names, in order of appearance."""
-        seen: list[str] = []
-        for name in (self.initial_task, *(p.task for p in self.phases)):
-            if name not in seen:
-                seen.append(name)
-        return tuple(seen)
+        names = []
+        for n in ([self.start] if isinstance(self.start, str) else []) + [self.initial_task] + \
+                 [g.goal_task for g in self.guidance] + list(self.expect.tasks or ()):
+            if n is not None and n not in names:
+                names.append(n)
+        return tuple(names)
 
     def check_tasks(self, known) -> None:
         """Raise ConfigError if a task of the scenario is not in ``known`` (names)."""
         missing = [t for t in self.tasks if t not in known]
         if missing:
-            raise ConfigError(f"scenario {self.name!r}: expected tasks among {sorted(known)}, found "
-                              f"unknown {missing}")
+            where = f"scenario file {str(self.path)!r}" if self.path is not None else f"scenario {self.name!r}"
+            raise ConfigError(f"{where}: expected tasks among {sorted(known)}, found unknown {missing}")
 
-    def disturbance_schedule(self) -> DisturbanceSchedule:
-        return DisturbanceSchedule([d.build() for d in self.disturbances])
-
-    def without_disturbances(self) -> Scenario:
-        """The same scenario with no impacts or vibrations (sensor noise kept): the reference."""
-        return replace(self, disturbances=())
+    @property
+    def has_faults(self) -> bool:
+        """Whether the sensor or the robot has faults."""
+        return self.sensor.has_faults or self.robot.has_faults
 
     def as_dict(self) -> dict:
-        return {
-            "name": self.name, "description": self.description, "duration_s": self.duration,
-            "seed": self.seed, "initial_task": self.initial_task, "start_position": list(self.start_position),
-            "phases": [{"name": p.name, "kind": p.kind, "task": p.task, "planned_start_s": p.start,
-                        **({"person": p.person.as_dict()} if p.person else {})} for p in self.phases],
-            "disturbances": [d.as_dict() for d in self.disturbances],
-            "sensor": {k: getattr(self.sensor, k) for k in (
-                "force_noise", "torque_noise", "force_bias", "torque_bias", "force_deadzone",
-                "torque_deadzone", "lowpass_time_constant")},
-        }
+        """The scenario as a JSON-ready mapping with the file's keys (None for unset values)."""
+        def plain(obj):
+            if dataclasses.is_dataclass(obj):
+                return {f.name: plain(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
+            if isinstance(obj, tuple):
+                return [plain(a) for a in obj]
+            return obj
+
+        out = {k: plain(getattr(self, k)) for k in self.TOP_KEYS}
+        out["file"] = None if self.path is None else str(self.path)
+        return out
 
 
-# ------------------------------------------------------------------------------------------
-# the shipped scenarios
-# ------------------------------------------------------------------------------------------
-
-class _Draw:
-    """Seeded variations; with ``rng=None`` every draw returns its nominal value."""
-
-    def __init__(self, seed: int | None):
-        self.rng = None if seed is None else np.random.default_rng([seed, 5])
-
-    def jitter(self, nominal: float, half_width: float) -> float:
-        return nominal if self.rng is None else float(nominal + self.rng.uniform(-half_width, half_width))
-
-    def scale(self, nominal: float, rel: float = 0.2) -> float:
-        return nominal if self.rng is None else float(nominal * self.rng.uniform(1 - rel, 1 + rel))
-
-    def uniform(self, nominal: float, low: float, high: float) -> float:
-        return nominal if self.rng is None else float(self.rng.uniform(low, high))
-
-    def direction(self, nominal: tuple[float, float, float]) -> tuple[float, float, float]:
-        if self.rng is None:
-            return nominal
-        v = self.rng.standard_normal(3)
-        return tuple(float(a) for a in v / np.linalg.norm(v))
-
-    def phases3(self) -> tuple[float, float, float]:
-        if self.rng is None:
-            return (0.0, 2.1, 4.2)
-        return tuple(float(a) for a in self.rng.uniform(0, 2 * math.pi, 3))
-
-    def point(self, nominal, half_widths) -> tuple[float, float, float]:
-        return tuple(self.jitter(c, h) for c, h in zip(nominal, half_widths, strict=True))
-
-    def person(self, **overrides) -> PersonParams:
-        p = PersonParams(
-            max_force=self.uniform(18.0, 15.0, 20.0),
-            gain=self.uniform(120.0, 100.0, 140.0),
-            preferred_speed=self.uniform(0.18, 0.15, 0.21),
-            ramp_up=self.uniform(0.25, 0.2, 0.35),
-            ramp_down=self.uniform(0.2, 0.15, 0.3),
-        )
-        return replace(p, **overrides)
+def scenarios_dir() -> Path:
+    """The folder of the shipped scenario files (``scenarios/``; suites in ``scenarios/suites/``)."""
+    return data_dir("scenarios")
 
 
-def _impact(d: _Draw, t: float, peak: float, duration: float = 0.015, rebound: float = 0.3,
-            direction=(0.6, 0.0, -0.8)) -> DisturbanceSpec:
-    return DisturbanceSpec("impact", d.jitter(t, 0.3), duration, d.scale(peak), d.direction(direction),
-                           rebound=rebound)
+def shipped_scenarios() -> list[str]:
+    """Names of the shipped scenario files."""
+    return sorted(p.stem for p in scenarios_dir().glob("*.toml"))
 
 
-def _vibration(d: _Draw, t: float, duration: float, amplitude: float, frequency: float) -> DisturbanceSpec:
-    return DisturbanceSpec("vibration", d.jitter(t, 0.3), duration, d.scale(amplitude),
-                           d.direction((0.7, 0.5, 0.5)), frequency=d.uniform(frequency, 10.0, 25.0),
-                           phase=d.phases3())
-
-
-def _start(d: _Draw) -> tuple[float, float, float]:
-    # inside the retreat task's start region (x -0.30..0.30, y -0.58..-0.42, z 0.12..0.26)
-    return d.point((0.10, -0.50, 0.18), (0.08, 0.03, 0.03))
-
-
-def _fig13(seed: int | None) -> Scenario:
-    d = _Draw(seed)
-    start = _start(d)
-    g1, g2 = d.jitter(10.0, 0.5), d.jitter(22.0, 0.5)
-    # the partial demonstration: the person first lifts the tool toward the middle, which looks
-    # like retreat (its attractor is (0, -0.28, 0.38)), and lets go too early
-    via = d.point((-0.03, -0.40, 0.33), (0.015, 0.015, 0.015))
-    phases = (
-        Phase("retreat (stiff leader, disturbances)", "autonomous", "retreat", 0.0),
-        Phase("guidance to reach-left", "guidance", "reach-left", g1, PersonScript(params=d.person())),
-        Phase("reach-left alone (proactive follower)", "autonomous", "reach-left", g1),
-        Phase("partial guidance to reach-right", "guidance", "reach-right", g2,
-              PersonScript(via=(via,), impatient=True, params=d.person())),
-        Phase("reach-right alone (proactive follower)", "autonomous", "reach-right", g2),
-    )
-    dist = (
-        _impact(d, 1.2, 40.0),                                  # while the robot retreats
-        _impact(d, 2.8, 55.0, duration=0.010),
-        _vibration(d, 4.0, 2.5, 6.0, 15.0),
-        _impact(d, 7.6, 35.0, duration=0.012, rebound=0.5),      # a double knock
-        _impact(d, 7.75, 35.0, duration=0.012, rebound=0.5),
-        _impact(d, 17.0, 50.0),                                  # parked on reach-left
-        _vibration(d, 18.0, 2.0, 6.0, 20.0),
-        _impact(d, 32.0, 45.0),                                  # parked on reach-right
-        _vibration(d, 33.5, 2.0, 6.0, 12.0),
-    )
-    return Scenario("fig13", "Fig. 13 of Khoramshahi & Billard (2020): retreat under disturbances, "
-                    "guidance to reach-left, a partial guidance to reach-right first recognised wrongly",
-                    38.0, "retreat", start, phases, dist, DEFAULT_SENSOR, seed)
-
-
-def _short(seed: int | None) -> Scenario:
-    d = _Draw(seed)
-    g1 = d.jitter(5.5, 0.3)
-    phases = (
-        Phase("retreat (stiff leader, disturbances)", "autonomous", "retreat", 0.0),
-        Phase("guidance to reach-left", "guidance", "reach-left", g1, PersonScript(params=d.person())),
-        Phase("reach-left alone (proactive follower)", "autonomous", "reach-left", g1),
-    )
-    dist = (
-        _impact(d, 1.0, 45.0),
-        _vibration(d, 2.0, 1.5, 6.0, 15.0),
-        _impact(d, 3.7, 50.0, duration=0.010),
-    )
-    return Scenario("short", "retreat under disturbances, then one guidance to reach-left (for tests)",
-                    14.0, "retreat", _start(d), phases, dist, DEFAULT_SENSOR, seed)
-
-
-#: name -> builder(seed) of the shipped scenarios.
-SCENARIOS = {"fig13": _fig13, "short": _short}
-
-
-def build_scenario(name: str | Scenario = "fig13", seed: int | None = 0) -> Scenario:
-    """The scenario ``name`` with the variations drawn from ``seed`` (None: nominal values).
-
-    Parameters
-    ----------
-    name : str or Scenario
-        One of :data:`SCENARIOS` (``"fig13"``, ``"short"``); a Scenario is returned as it is.
-    seed : int or None
-
-    Raises
-    ------
-    ConfigError
-        For an unknown name.
-    """
-    if isinstance(name, Scenario):
-        return name
-    try:
-        builder = SCENARIOS[name]
-    except (KeyError, TypeError):
-        raise ConfigError(f"scenario: expected one of {sorted(SCENARIOS)}, found {name!r}") from None
-    if seed is not None and (isinstance(seed, bool) or int(seed) != seed):
-        raise ConfigError(f"seed: expected an integer or None, found {seed!r}")
-    return builder(None if seed is None else int(seed))
+def load_scenario(name_or_path: str | os.PathLike | Scenario) -> Scenario:
+    """A shipped scenario by name (``"fig13"``, ``"short"``, ...) or a scenario file by path."""
+    if isinstance(name_or_path, Scenario):
+        return name_or_path
+    text = str(name_or_path)
+    if text.endswith(".toml") or os.sep in text or "/" in text:
+        return Scenario.from_file(text)
+    path = scenarios_dir() / f"{text}.toml"
+    if not path.is_file():
+        raise ConfigError(f"scenario: expected one of {shipped_scenarios()} or a path to a .toml file, "
+                          f"found {text!r}")
+    return Scenario.from_file(path)

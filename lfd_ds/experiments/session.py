@@ -1,7 +1,8 @@
 """The proactive-follower session: task adaptation and guidance-gated admittance on a robot.
 
-:func:`run_session` plays a :class:`~lfd_ds.experiments.scenarios.Scenario` (Fig. 13 of
-Khoramshahi & Billard 2020 by default) on a robot of the
+:func:`run_session` plays a :class:`~lfd_ds.experiments.scenarios.Scenario` (a scenario file;
+Fig. 13 of Khoramshahi & Billard 2020 by default), drawn for a seed into a
+:class:`~lfd_ds.experiments.trial.Trial`, on a robot of the
 :class:`~lfd_ds.robots.base.SimulatedRobot` protocol (by default the PyBullet
 :class:`~lfd_ds.robots.ur5.UR5Sim`, 1 kHz physics, 125 Hz control), with one of the controllers of
 :mod:`lfd_ds.experiments.controllers`, and returns a
@@ -47,15 +48,16 @@ from lfd_ds.experiments.controllers import (
 )
 from lfd_ds.experiments.report.metrics import compute_metrics
 from lfd_ds.experiments.result import SessionResult
-from lfd_ds.experiments.scenarios import Scenario, build_scenario
+from lfd_ds.experiments.scenarios import Scenario, load_scenario
 from lfd_ds.experiments.training import ensure_models, fit_task
-from lfd_ds.interaction.adaptation import TaskAdaptation
+from lfd_ds.experiments.trial import Trial, draw_trial
+from lfd_ds.interaction.adaptation import NULL_NAME, TaskAdaptation
 from lfd_ds.robots.base import SimulatedRobot
-from lfd_ds.robots.faults import WrenchFaults
+from lfd_ds.robots.faults import FaultyRobot
 from lfd_ds.robots.reach import check_reachable
 from lfd_ds.robots.ur5 import UR5Sim
 
-__all__ = ["run_session", "fit_models", "default_robot"]
+__all__ = ["run_session", "run_trial", "fit_models", "default_robot"]
 
 
 def fit_models(tasks: Mapping, seed: int = 0) -> dict:
@@ -78,35 +80,40 @@ def _resolve_models(models, tasks: Mapping, seed: int) -> dict:
                       f"found {type(models).__name__}")
 
 
-def default_robot(scenario: Scenario, tasks: Mapping, *, gui: bool = False, seed: int = 0) -> SimulatedRobot:
-    """The simulated UR5 of a session: the scenario's sensor, the tasks' joint workspace box,
+def default_robot(trial: Trial, tasks: Mapping, *, gui: bool = False, seed: int = 0) -> SimulatedRobot:
+    """The simulated UR5 of a session: the trial's sensor, the tasks' joint workspace box,
     1 kHz physics and 125 Hz control."""
     lo = np.min([tasks[n].workspace_low for n in tasks], axis=0)
     hi = np.max([tasks[n].workspace_high for n in tasks], axis=0)
-    return UR5Sim(gui=gui, seed=seed, sensor=scenario.sensor, workspace=(lo, hi), physics_hz=PHYSICS_HZ,
+    return UR5Sim(gui=gui, seed=seed, sensor=trial.sensor, workspace=(lo, hi), physics_hz=PHYSICS_HZ,
                   control_hz=CONTROL_HZ)
 
 
-def _simulate(sc: Scenario, models: dict, tasks: Mapping, config: ControllerConfig, *,
-              robot: Callable[[], SimulatedRobot], seed: int, wrench_faults: WrenchFaults | None,
+def _with_faults(robot: SimulatedRobot, trial: Trial) -> SimulatedRobot:
+    if not trial.has_faults:
+        return robot
+    return FaultyRobot(robot, trial.faults, command_delay=trial.robot.command_delay,
+                       velocity_lag=trial.robot.velocity_lag)
+
+
+def _simulate(trial: Trial, models: dict, tasks: Mapping, config: ControllerConfig, *,
+              robot: Callable[[], SimulatedRobot], seed: int,
               progress: Callable[[float], None] | None) -> SessionResult:
-    order = [n for n in sc.tasks if n in models] + [n for n in models if n not in sc.tasks]
-    adaptation = TaskAdaptation({n: models[n] for n in order}, initial=sc.initial_task,
+    order = [n for n in trial.tasks if n in models] + [n for n in models if n not in trial.tasks]
+    adaptation = TaskAdaptation({n: models[n] for n in order}, initial=trial.initial_task or NULL_NAME,
                                 gain=config.adaptation_gain)
     attractors = {n: np.asarray(tasks[n].attractor, dtype=float) for n in order}
     controller = config.name
-    with robot() as sim:
+    with _with_faults(robot(), trial) as sim:
         dt = sim.dt
         ctrl = make_controller(config, adaptation, dt)
-        guid = sc.guidance_phases
-        persons = [SimulatedPerson(attractors[g.task], g.start, via=g.person.via,
-                                   impatient=g.person.impatient, params=g.person.params) for g in guid]
-        schedule = sc.disturbance_schedule()
+        persons = [SimulatedPerson(g.goal, g.start, via=g.via, params=g.params, release=g.release)
+                   for g in trial.guidances]
+        schedule = trial.disturbance_schedule()
         mixer = ForceMixer(schedule)
-        obs = sim.reset(position=sc.start_position)
-        inject = wrench_faults.injector() if wrench_faults is not None else None
+        obs = sim.reset(position=trial.start_position)
         has_h = config.has_detector
-        T = int(round(sc.duration / dt))
+        T = int(round(trial.duration / dt))
         K = len(adaptation.task_names)
         z3 = lambda: np.zeros((T, 3))  # noqa: E731
         t_arr, X, V, Q = np.zeros(T), z3(), z3(), np.zeros((T, 6))
@@ -140,8 +147,7 @@ def _simulate(sc: Scenario, models: dict, tasks: Mapping, config: ControllerConf
             else:
                 sim.apply_external_force(hand if (hand[0] or hand[1] or hand[2]) else None)
             # the controller sees the F/T estimate, the position and the velocity, nothing else
-            wrench = obs.wrench if inject is None else inject(obs.wrench)
-            force = wrench[:3]
+            force = obs.wrench[:3]
             cmd = ctrl.step(x, force, v)
             c0, c1, c2 = cmd.tolist()
             if not c0 * c0 + c1 * c1 + c2 * c2 <= limit2:              # also false for NaN
@@ -167,58 +173,79 @@ def _simulate(sc: Scenario, models: dict, tasks: Mapping, config: ControllerConf
         loop, loop_cpu = time.perf_counter() - wall0, time.process_time() - cpu0
         faults = dict(getattr(ctrl, "faults", {}))
     result = SessionResult(
-        scenario=sc, controller=controller, config=config, seed=seed, dt=dt,
+        scenario=trial.scenario, trial=trial, controller=controller, config=config, seed=seed, dt=dt,
         task_names=tuple(adaptation.task_names),
         attractors=attractors, t=t_arr, x=X, x_dot=V, joints=Q, x_dot_desired=XD, x_dot_task=XT,
         x_dot_admittance=XA, force_sensed=FS, force_human=FH, force_disturbance=FD, h=H, energy=E,
         beliefs=B, person=P, person_state=PS, faults=faults,
         timing={"loop_s": loop, "loop_cpu_s": loop_cpu, "simulated_s": T * dt})
-    result.phases = _segment(sc, persons, T * dt)
+    result.phases = _segment(trial, persons, T * dt, attractors)
     return result
 
 
-def _segment(sc: Scenario, persons: list[SimulatedPerson], t_end: float) -> list[dict]:
-    """Actual phases: guidance from the first contact to the last let-go."""
-    out = []
-    start = 0.0
-    gi = 0
-    skip = False
-    for ph in sc.phases:
-        if ph.kind == "autonomous":
-            if not skip:
-                out.append({"name": ph.name, "kind": ph.kind, "task": ph.task, "start": start})
-            continue
-        p = persons[gi]
-        gi += 1
+def _segment(trial: Trial, persons: list[SimulatedPerson], t_end: float, attractors: Mapping) -> list[dict]:
+    """Actual phases: autonomous from the start (or a let-go) to the next first contact; guidance
+    from the first contact to the last let-go."""
+    first = trial.initial_task
+    out = [{"name": f"{first or 'hold still'} (stiff leader)", "kind": "autonomous", "task": first,
+            "goal": None if first is None else [float(a) for a in attractors[first]],
+            "start": 0.0}]
+    for g, p in zip(trial.guidances, persons, strict=True):
         c = p.first_contact
         if c is None:                              # the person never came (the run ended first)
-            skip = True
-            continue
+            break
         out[-1]["end"] = c
         end = p.last_let_go if (p.last_let_go is not None and not p.in_contact) else t_end
-        out.append({"name": ph.name, "kind": ph.kind, "task": ph.task, "start": c, "end": end,
-                    "events": [{"t": round(t, 4), "what": w} for t, w in p.events],
+        out.append({"name": g.name, "kind": "guidance", "task": g.task, "goal": list(g.goal), "start": c,
+                    "end": end, "events": [{"t": round(t, 4), "what": w} for t, w in p.events],
                     "engagements": p.engagements, "person_succeeded": p.succeeded,
-                    "person_state_at_end": STATES[p.state]})
-        start = end
+                    "person_state_at_end": STATES[p.state], "profile": g.profile})
+        after = (f"{g.task} alone (proactive follower)" if g.task is not None
+                 else "held where the person left it (passive follower)")
+        out.append({"name": after, "kind": "autonomous", "task": g.task, "goal": list(g.goal), "start": end})
     if "end" not in out[-1]:
         out[-1]["end"] = t_end
     return [p for p in out if p["end"] > p["start"]]
 
 
-def run_session(scenario: str | Scenario = "fig13", seed: int = 0, models=None, gui: bool = False,
+def run_trial(trial: Trial, models: dict, tasks: Mapping, config: ControllerConfig, *, seed: int = 0,
+              gui: bool = False, reference: bool = True, robot: Callable[[], SimulatedRobot] | None = None,
+              progress: Callable[[float], None] | None = None) -> SessionResult:
+    """Run a drawn :class:`~lfd_ds.experiments.trial.Trial` (and its reference) and measure it.
+
+    ``models`` and ``tasks`` are mappings name -> DS / Task; see :func:`run_session`.
+    """
+    order = [n for n in trial.tasks if n in models] + [n for n in models if n not in trial.tasks]
+    used = {n: tasks[n] for n in order}
+
+    def make(with_gui: bool) -> Callable[[], SimulatedRobot]:
+        return robot if robot is not None else (lambda: default_robot(trial, used, gui=with_gui, seed=seed))
+
+    result = _simulate(trial, models, tasks, config, robot=make(gui), progress=progress, seed=seed)
+    if reference and (trial.disturbances or trial.has_faults):
+        t0 = time.perf_counter()
+        result.reference = _simulate(trial.without_faults(), models, tasks, config, robot=make(False),
+                                     progress=None, seed=seed)
+        result.timing["reference_s"] = time.perf_counter() - t0
+    result.metrics = compute_metrics(result)
+    return result
+
+
+def run_session(scenario: str | Path | Scenario = "fig13", seed: int = 0, models=None, gui: bool = False,
                 controller: str | ControllerConfig = "proposed", *, reference: bool = True,
                 tasks: Mapping | None = None, adaptation_gain: float | None = None,
-                wrench_faults: WrenchFaults | None = None, robot: Callable[[], SimulatedRobot] | None = None,
+                robot: Callable[[], SimulatedRobot] | None = None,
                 progress: Callable[[float], None] | None = None) -> SessionResult:
-    """Run a scripted interaction on the simulated UR5 and measure it.
+    """Run a scenario on the simulated UR5 (or ``robot``) and measure it.
 
     Parameters
     ----------
-    scenario : str or Scenario
-        ``"fig13"`` (default), ``"short"``, or a :class:`~lfd_ds.experiments.scenarios.Scenario`.
+    scenario : str, path or Scenario
+        A shipped scenario (``"fig13"``, the default, ``"short"``, ...), a scenario file, or a
+        :class:`~lfd_ds.experiments.scenarios.Scenario`.
     seed : int
-        Draws the scenario's variations (when given by name) and the sensor noise.
+        Draws the scenario's variations (when it has ``seed_variation``), the sensor noise and the
+        faults.
     models : None, folder, or mapping task -> DS
         None: fit SEDS models from the shipped demonstrations in memory; a folder: load
         ``<task>.json`` there (re-certified), training the missing ones first; a mapping: use it.
@@ -227,16 +254,15 @@ def run_session(scenario: str | Scenario = "fig13", seed: int = 0, models=None, 
     controller : str or ControllerConfig
         One of :data:`~lfd_ds.experiments.controllers.CONTROLLERS`, or a configuration.
     reference : bool
-        Also run the scenario without disturbances (same seed) for the deviation metric.
+        Also run the scenario without disturbances and faults (same seed) for ``max_deviation_m``.
     tasks : mapping, optional
-        name -> :class:`~lfd_ds.data.tasks.Task`; default :func:`~lfd_ds.data.tasks.load_tasks`.
+        name -> :class:`~lfd_ds.data.tasks.Task`; default :func:`~lfd_ds.data.tasks.load_tasks`
+        (checked for the UR5's reach).
     adaptation_gain : float, optional
         Continuous-time gain of the task adaptation (s/m^2); default 40.
-    wrench_faults : WrenchFaults, optional
-        Faults injected into the wrench the controller reads.
     robot : callable, optional
         ``robot() -> SimulatedRobot``, called once per run (the reference run too); default
-        :func:`default_robot` (the simulated UR5).
+        :func:`default_robot` (the simulated UR5). The scenario's faults wrap it.
     progress : callable, optional
         Called with the simulated time about once per simulated second.
 
@@ -254,26 +280,13 @@ def run_session(scenario: str | Scenario = "fig13", seed: int = 0, models=None, 
     if isinstance(seed, bool) or int(seed) != seed:
         raise ConfigError(f"seed: expected an integer, found {seed!r}")
     seed = int(seed)
-    sc = build_scenario(scenario, seed)
+    sc = load_scenario(scenario)
     if tasks is None:
         tasks = load_tasks()
         for task in tasks.values():
             check_reachable(task)
     tasks = dict(tasks)
-    sc.check_tasks(tasks)
+    trial = draw_trial(sc, seed, tasks)
     models = _resolve_models(models, tasks, seed)
-    order = [n for n in sc.tasks if n in models] + [n for n in models if n not in sc.tasks]
-    used = {n: tasks[n] for n in order}
-
-    def make(with_gui: bool) -> Callable[[], SimulatedRobot]:
-        return robot if robot is not None else (lambda: default_robot(sc, used, gui=with_gui, seed=seed))
-
-    kw = {"seed": seed, "wrench_faults": wrench_faults}
-    result = _simulate(sc, models, tasks, config, robot=make(gui), progress=progress, **kw)
-    if reference and sc.disturbances:
-        t0 = time.perf_counter()
-        result.reference = _simulate(sc.without_disturbances(), models, tasks, config, robot=make(False),
-                                     progress=None, **kw)
-        result.timing["reference_s"] = time.perf_counter() - t0
-    result.metrics = compute_metrics(result)
-    return result
+    return run_trial(trial, models, tasks, config, seed=seed, gui=gui, reference=reference, robot=robot,
+                     progress=progress)

@@ -8,11 +8,11 @@ reachability check of a task, and the protocol's contract checker (:func:`check_
 
 from lfd_ds.robots.base import Observation, Robot, RobotStatus, SimulatedRobot
 from lfd_ds.robots.check import check_robot
-from lfd_ds.robots.faults import WrenchFaults
+from lfd_ds.robots.faults import FaultyRobot, SensorFaults
 from lfd_ds.robots.ft_sensor import FTSensorModel
 from lfd_ds.robots.point import PointRobot
 from lfd_ds.robots.reach import check_reachable
 from lfd_ds.robots.ur5 import HOME_Q, TOOL_DOWN, UR5Sim
 
-__all__ = ["Observation", "Robot", "RobotStatus", "SimulatedRobot", "check_robot", "WrenchFaults",
+__all__ = ["Observation", "Robot", "RobotStatus", "SimulatedRobot", "check_robot", "FaultyRobot", "SensorFaults",
            "FTSensorModel", "PointRobot", "check_reachable", "HOME_Q", "TOOL_DOWN", "UR5Sim"]

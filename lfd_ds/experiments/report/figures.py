@@ -31,7 +31,10 @@ _ROLE_COLORS = ("0.85", "#fde0a0", "#f6a96b", "#7fc97f")
 
 
 def task_color(name: str, k: int = 0) -> str:
-    """The colour of task ``name`` in every picture (``k``: its index, for unknown names)."""
+    """The colour of task ``name`` in every picture (``k``: its index, for unknown names; None: no
+    task, a point goal)."""
+    if name is None:
+        return "0.35"
     return TASK_COLORS.get(name, _FALLBACK[k % len(_FALLBACK)])
 
 
@@ -58,7 +61,7 @@ def _shade(ax, res) -> None:
     for p in res.phases:
         if p["kind"] == "guidance":
             ax.axvspan(p["start"], p["end"], color="tab:green", alpha=0.12, lw=0)
-    for d in res.scenario.disturbances:
+    for d in res.trial.disturbances:
         ax.axvspan(d.start, max(d.end, d.start + 0.08), color="tab:red", alpha=0.25, lw=0)
 
 
@@ -196,7 +199,7 @@ def plot_path3d(res, path: str | Path, demos: dict | None = None, dpi: int = 110
                 lw=2.4 if not guided else 1.4, ls=(0, (2, 1.5)) if guided else "-",
                 label=f"{p['name']} ({p['start']:.1f}-{p['end']:.1f} s)")
     ax.scatter(*x[0], marker="s", s=50, color="k", label="start")
-    for d in res.scenario.disturbances:
+    for d in res.trial.disturbances:
         i = min(int(np.searchsorted(res.t, d.start)), len(res.t) - 1)
         ax.scatter(*x[i], marker="x", s=45, color="tab:red")
     ax.scatter([], [], [], marker="x", color="tab:red", label="disturbance")

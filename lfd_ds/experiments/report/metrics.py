@@ -1,39 +1,62 @@
-"""The metrics of a session: small pure functions of a :class:`~lfd_ds.experiments.result.SessionResult`.
+"""The metrics of a session, defined once: small pure functions of a
+:class:`~lfd_ds.experiments.result.SessionResult`.
 
-Every metric is defined once, here, and returned in a typed dataclass (:class:`SessionMetrics`,
-with one :class:`GuidanceMetrics` per guidance phase and one :class:`AutonomousMetrics` per
-autonomous phase). :meth:`SessionMetrics.to_dict` gives the JSON of ``metrics.json``. All times
-in s, distances in m, forces in N.
+They return typed dataclasses (:class:`SessionMetrics`, one :class:`GuidanceMetrics` per guidance,
+one :class:`AutonomousMetrics` per autonomous phase); :meth:`SessionMetrics.to_dict` is the JSON of
+``metrics.json`` and of a campaign row. Times in s, distances in m, forces in N.
 
 Definitions
 -----------
-* ``false_detections``: detection episodes (maximal runs of ``h > 0.1``) that start while no
-  person guides, i.e. outside every ``[first contact, last let-go + 0.5 s]``; the episode of a
-  guidance may outlast the let-go (h decays for some seconds) and is not counted. None without
-  a detector. ``false_detection_times_s``, ``time_in_false_detections_s``,
-  ``max_h_in_false_detections`` describe them.
-* ``release_time_s`` (per guidance phase): from the last let-go to ``h <= 0.1``, with
-  ``predicted_release_time_s`` from eq. 19 for the h at the let-go and no input power (the
-  lingering virtual velocity times the sensor bias makes it longer or shorter).
-* ``max_deviation_under_disturbance_m``: over every disturbance window (from its onset to 1 s
-  after its end) that does not overlap a guidance (from 0.5 s before the first contact to the
-  end of its detection episode, or to 0.5 s after the let-go without a detector), the largest
-  ``|(x - x_ref)(t) - (x - x_ref)(t0)|``, ``x_ref`` the same run without disturbances (same seed,
-  same sensor noise) and ``t0`` the onset (the offset removes differences carried over from
-  earlier events). ``deviation_per_disturbance_m`` lists them.
-* ``detection_latency_s`` (per guidance phase): first ``h >= 0.9`` after the first contact,
-  minus the first contact; ``detection_onset_s``: the same for ``h > 0.1``.
-* ``recognition_time_s`` (per guidance phase): first time the intended task's belief exceeds
-  0.5 after the first contact (until the next guidance), minus the first contact.
-* ``recognized``: the tasks the adaptation switched to (largest belief), in order; ``switches``:
-  when; ``recognized_at_release``: the active task when each guidance ended.
-* ``final_error_m`` (per autonomous phase): ``|x - x*|`` of the phase's task at its end.
-* ``human_work_J`` / ``human_impulse_Ns`` (per guidance phase): ``int F_h . x' dt`` and
-  ``int |F_h| dt`` over the phase; ``human_peak_force_N``; ``contact_time_s``.
-* ``tracking_error_rms_mps``: RMS of ``|x' - x_t'|`` over the autonomous phases.
-* ``real_time_factor``: simulated time / wall time of the control loop;
-  ``real_time_factor_cpu``: the same with the process's CPU time (insensitive to other load on a
-  shared machine, for reference; the target uses the wall time).
+*Contact* is every tick on which a simulated person touches the tool (engaging, pushing or
+releasing); a *let-go* ends a run of contact. A *detection* is ``h >= 0.5`` (:data:`DETECTED`).
+
+``false_detections``
+    Detection episodes (maximal runs of ``h >= 0.5``) that no person explains. An episode is
+    explained while it lies in the union of the windows ``[contact, let-go + T_d + margin)``, where
+    ``T_d`` is :func:`~lfd_ds.interaction.tuning.predicted_release_time` for the h at the let-go
+    (the time the tank needs to drain with no input power, eq. 22) and the margin is
+    :data:`RELEASE_MARGIN`. An episode that starts without contact is false as a whole; one that
+    starts with a person but outlasts its window (a detector kept up by a sensor offset) is false
+    from where its window ends. Each is listed with its start and the false time it lasts.
+    None for controllers without a detector.
+``detection_latency_s`` (per guidance)
+    From the first contact to the first ``h >= 0.5``. When h is already >= 0.5 at the contact the
+    latency is None and ``detection_status`` says ``"already compliant"`` (never 0.0 s); a guidance
+    never detected (before the next one) is ``"missed"``.
+``max_deviation_m``
+    The largest distance between the run and its reference run: the same scenario and seed with
+    the disturbances and the sensor and robot faults removed (the sensor's nominal noise and
+    zeroing kept). It is taken over every tick on which no person touches the tool in either run,
+    no window skipped, as ``min |x(t) - x_ref(s)|`` over ``|s - t| <=`` :data:`TIME_TOLERANCE`: a
+    run that is on the reference's path a few ticks early or late (a let-go a tick later) does not
+    count as deviating; a robot pushed or dragged off it does. ``max_deviation_same_time_m`` is the
+    plain ``max |x(t) - x_ref(t)|`` over the same ticks. A run without disturbances and faults is
+    its own reference (0).
+``goal_error_m`` (per guidance)
+    The distance from the person's goal (a task's attractor, or the point given) to where the
+    robot is just before the next guidance's contact, or at the end; ``rest_speed_mps`` says
+    whether it has come to rest there.
+``wrong_switches`` (per guidance)
+    Switches of the active task (largest belief), from this guidance's contact to the next one's,
+    to a task other than the person's goal (for a goal that is no task: to any task; the null
+    and hold tasks count as right then).
+``recognition_time_s`` (per guidance)
+    From the first contact to the first belief > 0.5 in the goal's task (None for a point goal).
+``recognized``, ``switches``
+    The tasks switched to, in order, and when.
+``final_error_m`` (per autonomous phase with a task)
+    ``|x - x*|`` of the phase's task at its end.
+``human_work_J`` / ``human_impulse_Ns`` (per guidance)
+    ``int F_h . x' dt`` and ``int |F_h| dt`` from the first contact to the last let-go.
+``tracking_error_rms_mps``
+    RMS of ``|x' - x_t'|`` over the autonomous phases.
+``real_time_factor``
+    Simulated time / wall time of the control loop (``real_time_factor_cpu``: process CPU time).
+
+Targets come from the scenario's ``[expect]`` table (:class:`~lfd_ds.experiments.scenarios.Expectations`;
+defaults: 0 false detections, deviation <= 5 mm, latency <= 1 s, goal error <= 2 cm, 0 wrong
+switches, final error <= 1 cm); ``passed`` is whether every behaviour target holds. The real-time
+factor target (>= 10) is reported apart: it measures the machine, not the behaviour.
 """
 
 from __future__ import annotations
@@ -43,35 +66,37 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from lfd_ds.actors.person import ENGAGING, PUSHING, RELEASING
+from lfd_ds.experiments.scenarios import Expectations
+from lfd_ds.interaction.tuning import predicted_release_time
+
 __all__ = [
     "SessionMetrics",
     "GuidanceMetrics",
     "AutonomousMetrics",
-    "Deviation",
-    "Episode",
+    "FalseDetection",
     "Switch",
     "TargetCheck",
-    "TARGETS",
     "compute_metrics",
+    "contact_mask",
     "detection_episodes",
+    "false_detections",
+    "max_deviation",
     "task_switches",
     "check_targets",
     "DETECTED",
-    "ONSET",
+    "RELEASE_MARGIN",
+    "TIME_TOLERANCE",
+    "REAL_TIME_TARGET",
+    "HOLD_TASKS",
 ]
 
-#: The session's targets: metric -> (comparison, bound).
-TARGETS = {
-    "false_detections": ("==", 0),
-    "max_deviation_under_disturbance_m": ("<=", 0.005),
-    "detection_latency_s": ("<=", 1.0),
-    "final_error_m": ("<=", 0.01),
-    "real_time_factor": (">=", 10.0),
-}
-DETECTED = 0.9          # h counted as "detected" (the paper's T_u level, A.1)
-ONSET = 0.1             # h counted as a detection episode (false detections)
-LET_GO_GRACE = 0.5      # s after the let-go in which an episode still counts as the person's
-SETTLE = 1.0            # s after a disturbance still attributed to it
+DETECTED = 0.5           # h counted as a detection
+RELEASE_MARGIN = 0.5     # s beyond let-go + T_d in which a detection still counts as the person's
+TIME_TOLERANCE = 0.25    # s: time shift allowed when comparing with the reference run
+REAL_TIME_TARGET = 10.0  # the real-time factor the simulated session must reach
+AT_REST = 0.005          # m/s: below this the robot is at rest
+HOLD_TASKS = ("null", "hold")
 RTF_METHOD = ("simulated time / wall time of the control loop (physics, F/T, controller, person, "
               "recording; time.perf_counter); rendering excluded")
 
@@ -85,17 +110,29 @@ def _first(mask: np.ndarray, t: np.ndarray) -> float | None:
     return float(t[idx[0]]) if idx.size else None
 
 
+def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
+    """Maximal runs of True as index pairs ``[a, b)``."""
+    m = np.asarray(mask, dtype=bool)
+    d = np.diff(np.r_[0, m.astype(np.int8), 0])
+    return list(zip(np.flatnonzero(d == 1), np.flatnonzero(d == -1), strict=True))
+
+
 # ------------------------------------------------------------------------------------------
 # typed results
 # ------------------------------------------------------------------------------------------
 
 @dataclass(frozen=True)
-class Episode:
-    """A maximal run of ``h`` above a level: ``[start, end)`` (s) and the largest h in it."""
+class FalseDetection:
+    """A detection episode (or its tail) that no person explains."""
 
-    start: float
-    end: float
+    start_s: float
+    duration_s: float
     max_h: float
+    episode_start_s: float
+    started_with_contact: bool
+
+    def to_dict(self) -> dict:
+        return asdict(self)
 
 
 @dataclass(frozen=True)
@@ -111,47 +148,35 @@ class Switch:
 
 
 @dataclass(frozen=True)
-class Deviation:
-    """The deviation under one disturbance, or why it was not measured (``skipped``)."""
-
-    kind: str
-    start_s: float
-    amplitude_N: float
-    deviation_m: float | None = None
-    skipped: str | None = None
-
-    def to_dict(self) -> dict:
-        out = {"kind": self.kind, "start_s": self.start_s, "amplitude_N": self.amplitude_N}
-        if self.skipped is not None:
-            out["skipped"] = self.skipped
-        else:
-            out["deviation_m"] = self.deviation_m
-        return out
-
-
-@dataclass(frozen=True)
 class GuidanceMetrics:
-    """What one guidance phase measured (see the module docstring for each definition)."""
+    """What one guidance measured (see the module docstring for each definition)."""
 
     name: str
-    task: str
+    goal_task: str | None
+    goal: list
+    profile: str
     start_s: float
     end_s: float
     duration_s: float
+    detection_status: str
     detection_latency_s: float | None
-    detection_onset_s: float | None
     recognition_time_s: float | None
     recognized_at_release: str
-    wrong_recognitions: list
+    wrong_switches: int
+    wrong_switch_tasks: list
+    goal_error_m: float
+    rest_speed_mps: float
     human_work_J: float
     human_impulse_Ns: float
     human_peak_force_N: float
     contact_time_s: float
-    release_time_s: float | None
-    predicted_release_time_s: float | None
     engagements: int | None = None
     person_succeeded: bool | None = None
     events: list = field(default_factory=list)
+
+    @property
+    def task(self) -> str | None:
+        return self.goal_task
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -159,15 +184,14 @@ class GuidanceMetrics:
 
 @dataclass(frozen=True)
 class AutonomousMetrics:
-    """What one autonomous phase measured."""
+    """What one autonomous phase measured (``final_error_m`` None for a phase without a task)."""
 
     name: str
-    task: str
+    task: str | None
     start_s: float
     end_s: float
-    final_error_m: float
+    final_error_m: float | None
     active_task_at_end: str
-    last_time_off_target_s: float | None
     tracking_error_rms_mps: float | None
 
     def to_dict(self) -> dict:
@@ -176,31 +200,32 @@ class AutonomousMetrics:
 
 @dataclass(frozen=True)
 class TargetCheck:
-    """One target: the measured value, the target as text (``"<= 0.005"``) and whether it is met
-    (None: not applicable)."""
+    """One target: the measured value, the target as text (``"<= 0.005"``), whether it holds
+    (None: not applicable), and why not."""
 
     value: object
     target: str
     ok: bool | None
+    note: str = ""
 
     def to_dict(self) -> dict:
-        return {"value": self.value, "target": self.target, "ok": self.ok}
+        return {"value": self.value, "target": self.target, "ok": self.ok, "note": self.note}
 
 
 @dataclass(frozen=True)
 class SessionMetrics:
-    """The metrics of a session (:func:`compute_metrics`); per-phase details in
-    :attr:`guidance_phases` and :attr:`autonomous_phases`."""
+    """The metrics of a session (:func:`compute_metrics`)."""
 
     scenario: str
+    family: str
+    level: str
     seed: int
     controller: str
     false_detections: int | None
-    false_detection_times_s: list | None
-    time_in_false_detections_s: float | None
-    max_h_in_false_detections: float | None
-    max_deviation_under_disturbance_m: float | None
-    deviation_per_disturbance: list
+    false_detection_list: list
+    max_deviation_m: float | None
+    max_deviation_same_time_m: float | None
+    max_deviation_at_s: float | None
     initial_task: str
     switches: list
     guidance_phases: list
@@ -211,12 +236,10 @@ class SessionMetrics:
     simulated_s: float | None
     loop_wall_s: float | None
     controller_faults: dict
-    targets: dict
+    targets: dict = field(default_factory=dict)
 
-    # -- per-guidance and per-phase views ------------------------------------------------------
     @property
     def recognized(self) -> list[str]:
-        """Tasks switched to, in order."""
         return [s.to_task for s in self.switches]
 
     @property
@@ -224,8 +247,8 @@ class SessionMetrics:
         return [g.detection_latency_s for g in self.guidance_phases]
 
     @property
-    def detection_onset_s(self) -> list:
-        return [g.detection_onset_s for g in self.guidance_phases]
+    def detection_status(self) -> list:
+        return [g.detection_status for g in self.guidance_phases]
 
     @property
     def recognition_time_s(self) -> list:
@@ -234,6 +257,14 @@ class SessionMetrics:
     @property
     def recognized_at_release(self) -> list:
         return [g.recognized_at_release for g in self.guidance_phases]
+
+    @property
+    def goal_error_m(self) -> list:
+        return [g.goal_error_m for g in self.guidance_phases]
+
+    @property
+    def wrong_switches(self) -> list:
+        return [g.wrong_switches for g in self.guidance_phases]
 
     @property
     def human_work_J(self) -> list:
@@ -245,73 +276,112 @@ class SessionMetrics:
 
     @property
     def human_work_total_J(self) -> float:
-        return _r(float(np.nansum([a for a in self.human_work_J if a is not None])), 3)
+        return _r(float(sum(a for a in self.human_work_J if a is not None)), 3)
 
     @property
     def human_impulse_total_Ns(self) -> float:
-        return _r(float(np.nansum([a for a in self.human_impulse_Ns if a is not None])), 3)
+        return _r(float(sum(a for a in self.human_impulse_Ns if a is not None)), 3)
 
     @property
     def final_error_m(self) -> list:
-        return [a.final_error_m for a in self.autonomous_phases]
+        return [a.final_error_m for a in self.autonomous_phases if a.task is not None]
 
     @property
-    def all_targets_met(self) -> bool:
-        return all(e.ok for e in self.targets.values() if e.ok is not None)
+    def passed(self) -> bool:
+        """Every behaviour target holds (the real-time factor is not one)."""
+        return all(e.ok is not False for k, e in self.targets.items() if k != "real_time_factor")
 
-    def value(self, name: str):
-        """A metric by name (attribute or per-guidance view)."""
-        return getattr(self, name)
+    @property
+    def failed_targets(self) -> list[str]:
+        return [k for k, e in self.targets.items() if e.ok is False and k != "real_time_factor"]
 
     def to_dict(self) -> dict:
         """JSON-ready metrics (the content of ``metrics.json``)."""
-        out = {"scenario": self.scenario, "seed": self.seed, "controller": self.controller,
-               "false_detections": self.false_detections}
-        if self.false_detections is not None:
-            out.update(false_detection_times_s=self.false_detection_times_s,
-                       time_in_false_detections_s=self.time_in_false_detections_s,
-                       max_h_in_false_detections=self.max_h_in_false_detections)
-        out.update({
-            "max_deviation_under_disturbance_m": self.max_deviation_under_disturbance_m,
-            "deviation_per_disturbance_m": [d.to_dict() for d in self.deviation_per_disturbance],
-            "initial_task": self.initial_task,
-            "switches": [s.to_dict() for s in self.switches],
-            "recognized": self.recognized,
-            "detection_latency_s": self.detection_latency_s,
-            "detection_onset_s": self.detection_onset_s,
-            "recognition_time_s": self.recognition_time_s,
-            "recognized_at_release": self.recognized_at_release,
-            "human_work_J": self.human_work_J,
-            "human_impulse_Ns": self.human_impulse_Ns,
-            "final_error_m": self.final_error_m,
+        return {
+            "scenario": self.scenario, "family": self.family, "level": self.level, "seed": self.seed,
+            "controller": self.controller, "passed": self.passed, "failed_targets": self.failed_targets,
+            "false_detections": self.false_detections,
+            "false_detection_list": [f.to_dict() for f in self.false_detection_list],
+            "max_deviation_m": self.max_deviation_m,
+            "max_deviation_same_time_m": self.max_deviation_same_time_m,
+            "max_deviation_at_s": self.max_deviation_at_s,
+            "detection_latency_s": self.detection_latency_s, "detection_status": self.detection_status,
+            "goal_error_m": self.goal_error_m, "wrong_switches": self.wrong_switches,
+            "initial_task": self.initial_task, "switches": [s.to_dict() for s in self.switches],
+            "recognized": self.recognized, "recognition_time_s": self.recognition_time_s,
+            "recognized_at_release": self.recognized_at_release, "final_error_m": self.final_error_m,
+            "human_work_J": self.human_work_J, "human_impulse_Ns": self.human_impulse_Ns,
+            "human_work_total_J": self.human_work_total_J, "human_impulse_total_Ns": self.human_impulse_total_Ns,
             "tracking_error_rms_mps": self.tracking_error_rms_mps,
-            "human_work_total_J": self.human_work_total_J,
-            "human_impulse_total_Ns": self.human_impulse_total_Ns,
-            "real_time_factor": self.real_time_factor,
-            "real_time_factor_method": RTF_METHOD,
-            "real_time_factor_cpu": self.real_time_factor_cpu,
-            "simulated_s": self.simulated_s,
+            "real_time_factor": self.real_time_factor, "real_time_factor_method": RTF_METHOD,
+            "real_time_factor_cpu": self.real_time_factor_cpu, "simulated_s": self.simulated_s,
             "loop_wall_s": self.loop_wall_s,
             "guidance_phases": [g.to_dict() for g in self.guidance_phases],
             "autonomous_phases": [a.to_dict() for a in self.autonomous_phases],
             "controller_faults": dict(self.controller_faults),
             "targets": {k: v.to_dict() for k, v in self.targets.items()},
-            "all_targets_met": self.all_targets_met,
-        })
-        return out
+        }
 
 
 # ------------------------------------------------------------------------------------------
 # the pure functions
 # ------------------------------------------------------------------------------------------
 
-def detection_episodes(t: np.ndarray, h: np.ndarray, dt: float, level: float = ONSET) -> list[Episode]:
-    """Maximal runs of ``h > level`` as :class:`Episode` (end = last tick above + dt)."""
-    above = h > level
-    first = np.flatnonzero(above & ~np.r_[False, above[:-1]])
-    last = np.flatnonzero(above & ~np.r_[above[1:], False])
-    return [Episode(float(t[a]), float(t[b]) + dt, float(h[a:b + 1].max()))
-            for a, b in zip(first, last, strict=True)]
+def contact_mask(person: np.ndarray, person_state: np.ndarray) -> np.ndarray:
+    """True on the ticks a person touches the tool (engaging, pushing or releasing)."""
+    return (np.asarray(person) >= 0) & np.isin(person_state, (ENGAGING, PUSHING, RELEASING))
+
+
+def detection_episodes(h: np.ndarray, level: float = DETECTED) -> list[tuple[int, int]]:
+    """Maximal runs of ``h >= level`` as tick ranges ``[a, b)`` (NaN is below)."""
+    return _runs(np.nan_to_num(h, nan=-1.0) >= level)
+
+
+def explained_mask(t: np.ndarray, h: np.ndarray, touch: np.ndarray, detector: dict,
+                   margin: float = RELEASE_MARGIN) -> np.ndarray:
+    """Ticks on which a detection is explained by a person: contact, and after each let-go the
+    tank's predicted release time (from the h at the let-go) plus ``margin``."""
+    out = touch.copy()
+    T = len(t)
+    for _, b in _runs(touch):
+        h_go = float(np.clip(h[b - 1], 0.0, 1.0))
+        tail = predicted_release_time(detector["tank_size"], detector["trigger"], detector["dissipation"],
+                                      h_go) + margin
+        stop = T if not math.isfinite(tail) else int(np.searchsorted(t, t[b - 1] + tail, side="right"))
+        out[b:stop] = True
+    return out
+
+
+def false_detections(t: np.ndarray, h: np.ndarray, touch: np.ndarray, detector: dict) -> list[FalseDetection]:
+    """The :class:`FalseDetection` records of a run (see the module docstring)."""
+    dt = float(t[1] - t[0]) if len(t) > 1 else 0.0
+    ok = explained_mask(t, h, touch, detector)
+    out = []
+    for a, b in detection_episodes(h):
+        with_contact = bool(touch[a])
+        bad = ~ok[a:b] if with_contact else np.ones(b - a, dtype=bool)
+        if bad.any():
+            first = a + int(np.argmax(bad))
+            out.append(FalseDetection(_r(float(t[first]), 3), _r(float(bad.sum()) * dt, 3),
+                                      _r(float(np.max(h[a:b])), 4), _r(float(t[a]), 3), with_contact))
+    return out
+
+
+def max_deviation(x: np.ndarray, x_ref: np.ndarray, free: np.ndarray, shift: int
+                  ) -> tuple[float | None, float | None, int | None]:
+    """``(time-tolerant, same-time, tick of the max)`` deviation of ``x`` from ``x_ref`` over the
+    ``free`` ticks, allowing the reference to be up to ``shift`` ticks early or late."""
+    if not np.any(free):
+        return None, None, None
+    T = len(x)
+    best = np.full(T, np.inf)
+    for s in range(-shift, shift + 1):
+        lo, hi = max(0, -s), min(T, T - s)
+        d = np.linalg.norm(x[lo:hi] - x_ref[lo + s:hi + s], axis=1)
+        best[lo:hi] = np.minimum(best[lo:hi], d)
+    same = np.linalg.norm(x - x_ref, axis=1)
+    k = int(np.argmax(np.where(free, best, -1.0)))
+    return float(best[k]), float(np.max(same[free])), k
 
 
 def task_switches(t: np.ndarray, beliefs: np.ndarray, names) -> tuple[str, list[Switch]]:
@@ -322,88 +392,52 @@ def task_switches(t: np.ndarray, beliefs: np.ndarray, names) -> tuple[str, list[
     return names[int(winner[0])], switches
 
 
-def _in_windows(tt: float, wins) -> bool:
-    return any(a <= tt < b for a, b in wins)
+def _is_wrong(to_task: str, goal_task: str | None) -> bool:
+    if goal_task is None:
+        return to_task not in HOLD_TASKS
+    return to_task != goal_task
 
 
-def _guidance_windows(res, episodes: list[Episode]) -> tuple[list, list]:
-    """``(guided, spans)``: each guidance with its let-go grace, and the span that the deviation
-    metric leaves out (0.5 s before the contact to the end of the guidance's own episode)."""
-    guid = [p for p in res.phases if p["kind"] == "guidance"]
-    guided = [(p["start"], p["end"] + LET_GO_GRACE) for p in guid]
-    spans = []
-    for p, (a, b) in zip(guid, guided, strict=True):
-        own = [e for e in episodes if a <= e.start < b]
-        spans.append((p["start"] - 0.5, max([b] + [e.end for e in own])))
-    return guided, spans
-
-
-def disturbance_deviations(res, spans) -> list[Deviation]:
-    """:class:`Deviation` of the run from its reference over each disturbance window."""
-    t, x, ref = res.t, res.x, res.reference
-    out = []
-    for d in res.scenario.disturbances:
-        a, b = d.start, d.end + SETTLE
-        common = {"kind": d.kind, "start_s": _r(d.start, 3), "amplitude_N": _r(d.amplitude, 2)}
-        if any(a < e and b > s for s, e in spans):
-            out.append(Deviation(**common, skipped="overlaps a guidance"))
-        elif ref is None:
-            out.append(Deviation(**common, skipped="no reference run"))
-        else:
-            sel = (t >= a) & (t < b)
-            i0 = int(np.flatnonzero(sel)[0])
-            diff = (x - ref.x)[sel] - (x[i0] - ref.x[i0])
-            out.append(Deviation(**common, deviation_m=_r(float(np.max(np.linalg.norm(diff, axis=1))), 9)))
-    return out
-
-
-def _release(res, e: float) -> tuple[float | None, float | None]:
-    """Measured and predicted (eq. 19, no input power) time from the let-go to h <= ONSET."""
-    t, h = res.t, res.h
-    k_go = min(int(np.searchsorted(t, e)), len(t) - 1)
-    h_go = float(h[k_go])
-    back = _first((t >= e) & (h <= ONSET), t)
-    det = res.config.detector
-    if h_go >= 1.0:
-        pred = math.inf                        # a full, uncapped tank never drains
-    elif h_go > ONSET:        # eq. 19 with no input: 1 - h grows as exp(P_d t / (E_m - E_t))
-        pred = math.log((1 - ONSET) / (1 - h_go)) * (det["tank_size"] - det["trigger"]) / det["dissipation"]
-    else:
-        pred = 0.0
-    return (None if back is None else back - e), pred
-
-
-def guidance_metrics(res, p: dict, next_start: float, switches: list[Switch], winner: np.ndarray
+def guidance_metrics(res, p: dict, next_contact: float, switches: list[Switch], winner: np.ndarray
                      ) -> GuidanceMetrics:
-    """:class:`GuidanceMetrics` of guidance phase ``p`` (the next guidance starts at ``next_start``)."""
-    t, dt, v = res.t, res.dt, res.x_dot
+    """:class:`GuidanceMetrics` of guidance phase ``p`` (the next guidance's contact at ``next_contact``)."""
+    t, dt, v, x = res.t, res.dt, res.x_dot, res.x
     names = list(res.task_names)
     c, e = p["start"], p["end"]
-    after = t >= c
-    d_lat = d_on = t_rel = t_pred = None
+    kc = min(int(np.searchsorted(t, c)), len(t) - 1)
+    window = (t >= c) & (t < next_contact)
+    status, latency = "n/a", None
     if res.config.has_detector:
-        hit = _first(after & (res.h >= DETECTED), t)
-        d_lat = None if hit is None else hit - c
-        hit = _first(after & (res.h > ONSET), t)
-        d_on = None if hit is None else hit - c
-        t_rel, t_pred = _release(res, e)
-    hit = _first(after & (t < next_start) & (res.beliefs[:, names.index(p["task"])] > 0.5), t)
+        if res.h[kc] >= DETECTED:
+            status = "already compliant"
+        else:
+            hit = _first(window & (res.h >= DETECTED), t)
+            status, latency = ("missed", None) if hit is None else ("detected", hit - c)
+    goal_task = p.get("task")
+    rec = None
+    if goal_task is not None and goal_task in names:
+        hit = _first(window & (res.beliefs[:, names.index(goal_task)] > 0.5), t)
+        rec = None if hit is None else hit - c
+    wrong = [s for s in switches if c <= s.t_s < next_contact and _is_wrong(s.to_task, goal_task)]
+    k_rest = max(0, min(int(np.searchsorted(t, next_contact)) - 1, len(t) - 1))
+    goal = np.asarray(p["goal"], dtype=float)
     sel = (t >= c) & (t < e)
     F = res.force_human[sel]
     vm = 0.5 * (v[sel] + v[np.minimum(np.flatnonzero(sel) + 1, len(t) - 1)])    # mean over each tick
     fn = np.linalg.norm(F, axis=1)
     ke = min(int(np.searchsorted(t, e)), len(t) - 1)
     return GuidanceMetrics(
-        name=p["name"], task=p["task"], start_s=_r(c, 3), end_s=_r(e, 3), duration_s=_r(e - c, 3),
-        detection_latency_s=_r(d_lat, 3), detection_onset_s=_r(d_on, 3),
-        recognition_time_s=_r(None if hit is None else hit - c, 3),
-        recognized_at_release=names[int(winner[ke])],
-        wrong_recognitions=sorted({s.to_task for s in switches if c <= s.t_s < e and s.to_task != p["task"]}),
+        name=p["name"], goal_task=goal_task, goal=[float(a) for a in goal], profile=p.get("profile", "nominal"),
+        start_s=_r(c, 3), end_s=_r(e, 3), duration_s=_r(e - c, 3), detection_status=status,
+        detection_latency_s=_r(latency, 3), recognition_time_s=_r(rec, 3),
+        recognized_at_release=names[int(winner[ke])], wrong_switches=len(wrong),
+        wrong_switch_tasks=[s.to_task for s in wrong],
+        goal_error_m=_r(float(np.linalg.norm(x[k_rest] - goal)), 6),
+        rest_speed_mps=_r(float(np.linalg.norm(v[k_rest])), 5),
         human_work_J=_r(float(np.sum(np.einsum("ij,ij->i", F, vm)) * dt), 3),
         human_impulse_Ns=_r(float(np.sum(fn) * dt), 3),
         human_peak_force_N=_r(float(np.max(fn, initial=0.0)), 2),
         contact_time_s=_r(float(np.sum(fn > 0) * dt), 3),
-        release_time_s=_r(t_rel, 3), predicted_release_time_s=_r(t_pred, 3),
         engagements=p.get("engagements"), person_succeeded=p.get("person_succeeded"),
         events=p.get("events", []))
 
@@ -412,54 +446,77 @@ def autonomous_metrics(res, p: dict, winner: np.ndarray) -> tuple[AutonomousMetr
     """:class:`AutonomousMetrics` of autonomous phase ``p``, and its per-tick tracking errors."""
     t, x, v = res.t, res.x, res.x_dot
     names = list(res.task_names)
-    att = res.attractors[p["task"]]
-    ke = min(int(np.searchsorted(t, p["end"])) - 1, len(t) - 1)
+    ke = max(0, min(int(np.searchsorted(t, p["end"])) - 1, len(t) - 1))
     sel = (t >= p["start"]) & (t < p["end"])
     te = np.linalg.norm(v[sel] - res.x_dot_task[sel], axis=1)
-    off = np.flatnonzero(sel & (np.linalg.norm(x - att, axis=1) > 0.01))
+    task = p.get("task")
+    err = None if task is None else _r(float(np.linalg.norm(x[ke] - res.attractors[task])), 9)
     return AutonomousMetrics(
-        name=p["name"], task=p["task"], start_s=_r(p["start"], 3), end_s=_r(p["end"], 3),
-        final_error_m=_r(float(np.linalg.norm(x[ke] - att)), 9), active_task_at_end=names[int(winner[ke])],
-        last_time_off_target_s=_r(float(t[off[-1]]), 3) if off.size else None,
+        name=p["name"], task=task, start_s=_r(p["start"], 3), end_s=_r(p["end"], 3), final_error_m=err,
+        active_task_at_end=names[int(winner[ke])],
         tracking_error_rms_mps=_r(float(np.sqrt(np.mean(te ** 2))) if te.size else None, 5)), te
 
 
-def check_targets(values: dict, targets: dict = TARGETS) -> dict[str, TargetCheck]:
-    """:class:`TargetCheck` per target of ``targets`` (metric -> (op, bound)) for ``values``
-    (metric -> value or list of values; a None in a list fails, an empty list is n/a)."""
-    out = {}
-    for key, (op, bound) in targets.items():
-        val = values.get(key)
-        vals = val if isinstance(val, list) else [val]
-        if val is None or (isinstance(val, list) and not val):
-            ok = None
-        elif any(a is None for a in vals):
-            ok = False                               # e.g. a guidance never detected
-        elif op == "==":
-            ok = all(a == bound for a in vals)
-        elif op == "<=":
-            ok = all(a <= bound for a in vals)
-        else:
-            ok = all(a >= bound for a in vals)
-        out[key] = TargetCheck(val, f"{op} {bound}", ok)
+def _check(value, op: str, bound, note: str = "") -> TargetCheck:
+    if bound is None:
+        return TargetCheck(value, "not checked", None)
+    vals = value if isinstance(value, list) else [value]
+    if isinstance(value, list) and not value:
+        return TargetCheck(value, f"{op} {bound}", None, "nothing to check")
+    if any(a is None for a in vals):
+        return TargetCheck(value, f"{op} {bound}", False, note or "not measured")
+    ok = all(a <= bound for a in vals) if op == "<=" else (
+        all(a >= bound for a in vals) if op == ">=" else all(a == bound for a in vals))
+    return TargetCheck(value, f"{op} {bound}", ok)
+
+
+def check_targets(m: SessionMetrics, expect: Expectations) -> dict[str, TargetCheck]:
+    """The scenario's targets (``[expect]``) checked on ``m``, plus the real-time factor."""
+    out: dict[str, TargetCheck] = {}
+    if m.false_detections is None:
+        out["false_detections"] = TargetCheck(None, "n/a", None, "no detector")
+    else:
+        out["false_detections"] = _check(m.false_detections, "<=", expect.false_detections)
+    out["max_deviation_m"] = (_check(m.max_deviation_m, "<=", expect.max_deviation_m)
+                              if m.max_deviation_m is not None or expect.max_deviation_m is None
+                              else TargetCheck(None, f"<= {expect.max_deviation_m}", None, "no reference run"))
+    statuses = m.detection_status
+    if statuses and all(s == "n/a" for s in statuses):
+        out["detection_latency_s"] = TargetCheck(None, "n/a", None, "no detector")
+    else:
+        note = "; ".join(f"guidance {i + 1}: {s}" for i, s in enumerate(statuses) if s not in ("detected",))
+        out["detection_latency_s"] = _check(m.detection_latency_s, "<=", expect.detection_latency_s, note)
+    out["goal_error_m"] = _check(m.goal_error_m, "<=", expect.goal_error_m)
+    out["wrong_switches"] = _check(m.wrong_switches, "<=", expect.wrong_switches)
+    out["final_error_m"] = _check(m.final_error_m, "<=", expect.final_error_m)
+    if expect.tasks is not None:
+        out["recognized"] = TargetCheck(m.recognized, f"== {list(expect.tasks)}", m.recognized == list(expect.tasks))
+    out["real_time_factor"] = _check(m.real_time_factor, ">=", REAL_TIME_TARGET)
     return out
 
 
 def compute_metrics(res) -> SessionMetrics:
     """The :class:`SessionMetrics` of a :class:`~lfd_ds.experiments.result.SessionResult` (pure)."""
-    t, dt = res.t, res.dt
-    names = list(res.task_names)
+    t, dt, names = res.t, res.dt, list(res.task_names)
+    touch = contact_mask(res.person, res.person_state)
     has_h = res.config.has_detector
-    episodes = detection_episodes(t, res.h, dt) if has_h else []
-    guided, spans = _guidance_windows(res, episodes)
-    false = [e for e in episodes if not _in_windows(e.start, guided)]
-    devs = disturbance_deviations(res, spans)
-    measured = [d.deviation_m for d in devs if d.skipped is None]
+    false = false_detections(t, res.h, touch, res.config.detector) if has_h else []
+    # deviation from the reference run
+    ref = res.reference
+    if ref is not None:
+        free = ~touch & ~contact_mask(ref.person, ref.person_state)
+        dev, same, k = max_deviation(res.x, ref.x, free, int(round(TIME_TOLERANCE / dt)))
+        at = None if k is None else _r(float(t[k]), 3)
+    elif not (res.trial.disturbances or res.trial.has_faults):
+        dev = same = 0.0                      # the run is its own reference
+        at = None
+    else:
+        dev = same = at = None
     initial, switches = task_switches(t, res.beliefs, names)
     winner = np.argmax(res.beliefs, axis=1)
     guid = [p for p in res.phases if p["kind"] == "guidance"]
-    starts = [p["start"] for p in guid] + [math.inf]
-    gm = [guidance_metrics(res, p, starts[j + 1], switches, winner) for j, p in enumerate(guid)]
+    nexts = [p["start"] for p in guid[1:]] + ([math.inf] if guid else [])
+    gm = [guidance_metrics(res, p, n, switches, winner) for p, n in zip(guid, nexts, strict=True)]
     am, sq, n_sq = [], 0.0, 0
     for p in res.phases:
         if p["kind"] == "autonomous":
@@ -469,20 +526,15 @@ def compute_metrics(res) -> SessionMetrics:
             n_sq += te.size
     timing = res.timing
     loop, cpu, sim = (timing.get(k, math.nan) for k in ("loop_s", "loop_cpu_s", "simulated_s"))
-    fields = dict(
-        scenario=res.scenario.name, seed=res.seed, controller=res.controller,
-        false_detections=len(false) if has_h else None,
-        false_detection_times_s=[_r(e.start, 3) for e in false] if has_h else None,
-        time_in_false_detections_s=_r(sum(e.end - e.start for e in false), 3) if has_h else None,
-        max_h_in_false_detections=_r(max((e.max_h for e in false), default=0.0), 4) if has_h else None,
-        max_deviation_under_disturbance_m=max(measured) if measured else None,
-        deviation_per_disturbance=devs, initial_task=initial, switches=switches,
-        guidance_phases=gm, autonomous_phases=am,
+    sc = res.scenario
+    m = SessionMetrics(
+        scenario=sc.name, family=sc.family, level=sc.level, seed=res.seed, controller=res.controller,
+        false_detections=len(false) if has_h else None, false_detection_list=false,
+        max_deviation_m=_r(dev, 9), max_deviation_same_time_m=_r(same, 9), max_deviation_at_s=at,
+        initial_task=initial, switches=switches, guidance_phases=gm, autonomous_phases=am,
         tracking_error_rms_mps=_r(math.sqrt(sq / n_sq) if n_sq else None, 5),
         real_time_factor=_r(sim / loop if loop > 0 else None, 2),
         real_time_factor_cpu=_r(sim / cpu if cpu > 0 else None, 2),
         simulated_s=_r(timing.get("simulated_s"), 3), loop_wall_s=_r(loop, 3),
-        controller_faults={k: int(v) for k, v in res.faults.items()}, targets={})
-    partial = SessionMetrics(**fields)
-    values = {k: partial.value(k) for k in TARGETS}
-    return SessionMetrics(**{**fields, "targets": check_targets(values)})
+        controller_faults={k: int(v) for k, v in res.faults.items()})
+    return SessionMetrics(**{**m.__dict__, "targets": check_targets(m, sc.expect)})

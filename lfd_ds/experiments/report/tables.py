@@ -56,9 +56,12 @@ def compare_table(results: dict, md_path: str | Path, json_path: str | Path) -> 
             "recognized": m.recognized,
             "recognized_at_release": m.recognized_at_release,
             "tracking_error_rms_mps": m.tracking_error_rms_mps,
-            "max_deviation_under_disturbance_m": m.max_deviation_under_disturbance_m,
+            "max_deviation_m": m.max_deviation_m,
             "final_error_m": m.final_error_m,
+            "goal_error_m": m.goal_error_m,
+            "wrong_switches": m.wrong_switches,
             "false_detections": m.false_detections,
+            "passed": m.passed,
             "detection_latency_s": m.detection_latency_s if res.config.has_detector else None,
         })
     sc = next(iter(results.values())).scenario
@@ -68,17 +71,19 @@ def compare_table(results: dict, md_path: str | Path, json_path: str | Path) -> 
                                        "velocity)",
                        "human_impulse_Ns": "sum over guidance phases of int |F_h| dt",
                        "tracking_error_rms_mps": "RMS of |x' - x_t'| over the autonomous phases",
-                       "max_deviation_under_disturbance_m": "largest |x - x_ref| change over a disturbance "
-                                                            "window (x_ref: the run without disturbances)"}}
+                       "max_deviation_m": "largest distance to the reference run (no disturbances, no "
+                                          "faults) while no one touches the tool, within 0.25 s of time "
+                                          "shift (lfd_ds.experiments.report.metrics)"}}
     write_json(json_path, table)
     cols = [("controller", "controller"), ("human work (J)", "human_work_J"),
             ("human impulse (N s)", "human_impulse_Ns"), ("guidance durations (s)", "guidance_duration_s"),
             ("recognition times (s)", "recognition_time_s"),
             ("task at each release", "recognized_at_release"),
             ("tracking error RMS (mm/s)", "tracking_error_rms_mps"),
-            ("max deviation under disturbance (mm)", "max_deviation_under_disturbance_m"),
-            ("final errors (mm)", "final_error_m"), ("false detections", "false_detections")]
-    in_mm = {"tracking_error_rms_mps", "max_deviation_under_disturbance_m", "final_error_m"}
+            ("max deviation (mm)", "max_deviation_m"), ("final errors (mm)", "final_error_m"),
+            ("goal errors (mm)", "goal_error_m"), ("wrong switches", "wrong_switches"),
+            ("false detections", "false_detections"), ("targets met", "passed")]
+    in_mm = {"tracking_error_rms_mps", "max_deviation_m", "final_error_m", "goal_error_m"}
     lines = [f"# Comparison on scenario '{sc.name}' (seed {seed})", "",
              "| " + " | ".join(c for c, _ in cols) + " |", "|" + "---|" * len(cols)]
     for row in rows:
