@@ -38,11 +38,16 @@ TIMING = ("real_time_factor", "real_time_factor_cpu", "loop_wall_s", "targets", 
 def _suite(tmp_path, crash: bool = False):
     d = tmp_path / "suite"
     d.mkdir()
-    (d / "a.toml").write_text(QUICK.format(name="a", family="quick", level="no bias", goal="reach-left", bias=0.0))
-    (d / "b.toml").write_text(QUICK.format(name="b", family="quick", level="bias 6 N", goal="reach-left", bias=6.0))
+    (d / "a.toml").write_text(
+        QUICK.format(name="a", family="quick", level="no bias", goal="reach-left", bias=0.0)
+    )
+    (d / "b.toml").write_text(
+        QUICK.format(name="b", family="quick", level="bias 6 N", goal="reach-left", bias=6.0)
+    )
     if crash:
-        (d / "c.toml").write_text(QUICK.format(name="c", family="broken", level="unknown task", goal="reach-up",
-                                               bias=0.0))
+        (d / "c.toml").write_text(
+            QUICK.format(name="c", family="broken", level="unknown task", goal="reach-up", bias=0.0)
+        )
     return d
 
 
@@ -60,7 +65,7 @@ def test_rows_resume_and_crashes(tmp_path, task_models):
     by = {r["scenario"]: r for r in res.rows}
     assert by["c"]["error"] and "reach-up" in by["c"]["error"] and by["c"]["passed"] is False
     assert by["a"]["error"] is None and by["a"]["parameters"]["name"] == "paper"
-    assert by["b"]["targets"]["false_detections"] is False          # a 6 N offset, the paper's method
+    assert by["b"]["targets"]["false_detections"] is False  # a 6 N offset, the paper's method
     # re-running skips what is there; a lost row (and a truncated last line) is run again
     again = run_campaign(runs, out, models_dir=folder, jobs=1)
     assert again.ran == 0 and again.skipped == 3
@@ -85,8 +90,12 @@ def test_the_same_seed_gives_the_same_rows_locally_and_on_a_dask_cluster(tmp_pat
     runs = campaign_runs(load_suite(_suite(tmp_path)), [0, 1], ["proposed"])
     local = run_campaign(runs, tmp_path / "local", models_dir=folder, jobs=2)
     assert local.backend == "loky"
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                  dashboard_address=None) as cluster, distributed.Client(cluster) as client:
+    with (
+        distributed.LocalCluster(
+            n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+        ) as cluster,
+        distributed.Client(cluster) as client,
+    ):
         dask = run_campaign(runs, tmp_path / "dask", models_dir=folder, client=client)
     assert dask.backend == "dask" and dask.ran == len(runs)
     a = {r["key"]: _strip(r) for r in local.rows}
@@ -97,13 +106,29 @@ def test_the_same_seed_gives_the_same_rows_locally_and_on_a_dask_cluster(tmp_pat
 def test_cli_writes_the_summary_table_and_figure(tmp_path, task_models, capsys):
     folder, _, _ = task_models
     out = tmp_path / "camp"
-    rc = main(["campaign", "--suite", str(_suite(tmp_path)), "--controller", "proposed,impedance",
-               "--out", str(out), "--models", str(folder), "--jobs", "1", "--quiet"])
+    rc = main(
+        [
+            "campaign",
+            "--suite",
+            str(_suite(tmp_path)),
+            "--controller",
+            "proposed,impedance",
+            "--out",
+            str(out),
+            "--models",
+            str(folder),
+            "--jobs",
+            "1",
+            "--quiet",
+        ]
+    )
     assert rc == 0
     text = capsys.readouterr().out
     assert "4 runs" in text and "impedance" in text
     summary = json.loads((out / "summary.json").read_text())
     assert summary["controllers"] == ["proposed", "impedance"] and summary["runs"] == 4
-    assert (out / "campaign.png").stat().st_size > 10_000 and "Pass rate per family" in (out / "summary.md").read_text()
+    assert (out / "campaign.png").stat().st_size > 10_000 and "Pass rate per family" in (
+        out / "summary.md"
+    ).read_text()
     assert main(["campaign", "--suite", "nope", "--out", str(out)]) == 1
     assert main(["campaign", "--suite", "smoke", "--controller", "best", "--out", str(out)]) == 1

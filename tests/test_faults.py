@@ -32,14 +32,17 @@ def test_rates_of_spikes_nan_and_dropouts_are_what_was_asked():
     assert 0.015 < np.isnan(w[:, :3]).any(axis=1).mean() < 0.025
     drop = SensorFaults(dropout_rate=0.5, bias=(0, 0, 0), drift=(1.0, 0, 0), seed=1)
     d = _readings(drop, n=2000)
-    assert 0.45 < np.mean(d[1:, 0] == d[:-1, 0]) < 0.55           # the previous sample repeats
+    assert 0.45 < np.mean(d[1:, 0] == d[:-1, 0]) < 0.55  # the previous sample repeats
 
 
 def test_the_same_seed_gives_the_same_faults():
     f = SensorFaults(spike_rate=0.1, nan_rate=0.1, dropout_rate=0.1, seed=7)
     np.testing.assert_array_equal(_readings(f), _readings(f))
-    assert not np.array_equal(_readings(f), _readings(SensorFaults(spike_rate=0.1, nan_rate=0.1, dropout_rate=0.1,
-                                                                 seed=8)), equal_nan=True)
+    assert not np.array_equal(
+        _readings(f),
+        _readings(SensorFaults(spike_rate=0.1, nan_rate=0.1, dropout_rate=0.1, seed=8)),
+        equal_nan=True,
+    )
 
 
 def test_faulty_robot_delays_and_lags_the_commands():
@@ -52,10 +55,10 @@ def test_faulty_robot_delays_and_lags_the_commands():
     lag.reset()
     v = np.array([lag.step([1.0]).ee_velocity[0] for _ in range(200)])
     k = int(round(0.05 / dt))
-    assert v[k - 1] == pytest.approx(1 - math.exp(-1.0), abs=0.03)   # one time constant: 63 %
+    assert v[k - 1] == pytest.approx(1 - math.exp(-1.0), abs=0.03)  # one time constant: 63 %
     assert v[-1] == pytest.approx(1.0, abs=1e-6)
     with pytest.raises(DataError):
-        lag.step([math.nan])                                            # refused at once, not after the delay
+        lag.step([math.nan])  # refused at once, not after the delay
 
 
 def test_faulty_robot_keeps_the_contract_and_corrupts_the_wrench():

@@ -286,7 +286,8 @@ def test_hesitant_oscillatory_and_conflicting_hands():
 
 def test_shove_wobble_and_noise_forces():
     s = Shove(1.0, 0.2, 40.0, (0.0, 0.0, 1.0))
-    assert s(1.1) == pytest.approx((0.0, 0.0, 40.0)) and s(0.99) == (0.0, 0.0, 0.0) and s(1.2) == (0.0, 0.0, 0.0)
+    assert s(1.1) == pytest.approx((0.0, 0.0, 40.0))
+    assert s(0.99) == (0.0, 0.0, 0.0) and s(1.2) == (0.0, 0.0, 0.0)
     ts = np.arange(1.0, 1.2, 1e-4)
     assert sum(s(a)[2] for a in ts) * 1e-4 == pytest.approx(s.impulse, rel=1e-3)
     w = Wobble(0.0, 10.0, (0.0, 8.0, 0.0), 0.5, phase=(0.0, 0.0, 0.0), fade=0.5)

@@ -23,9 +23,11 @@ def test_shipped_scenarios_are_valid_and_use_known_tasks(name):
     sc.check_tasks(TASKS)
     for seed in (None, 0, 1, 17):
         trial = draw_trial(sc, seed, TASKS)
-        json.dumps(trial.as_dict())                                     # serialisable as metadata
+        json.dumps(trial.as_dict())  # serialisable as metadata
         lo, hi = TASKS[sc.initial_task].workspace
-        assert np.all(np.asarray(trial.start_position) >= lo) and np.all(np.asarray(trial.start_position) <= hi)
+        assert np.all(np.asarray(trial.start_position) >= lo) and np.all(
+            np.asarray(trial.start_position) <= hi
+        )
 
 
 @pytest.mark.parametrize("suite", shipped_suites())
@@ -38,17 +40,33 @@ def test_shipped_suites_load_and_draw(suite):
 
 def test_the_default_suite_covers_the_families():
     families = {s.family for s in load_suite("default")}
-    for needed in ("fig13", "people: weak", "people: strong", "people: hesitant", "people: oscillatory",
-                   "people: conflicting", "people: goal is no task", "people: abrupt let-go",
-                   "people: never hands over", "disturbance: impacts", "disturbance: shoves",
-                   "disturbance: vibration", "disturbance: slow wobble", "sensor: noise", "sensor: constant bias",
-                   "sensor: drifting bias", "sensor: spikes", "sensor: NaN and dropouts", "robot: command delay",
-                   "robot: velocity lag"):
+    for needed in (
+        "fig13",
+        "people: weak",
+        "people: strong",
+        "people: hesitant",
+        "people: oscillatory",
+        "people: conflicting",
+        "people: goal is no task",
+        "people: abrupt let-go",
+        "people: never hands over",
+        "disturbance: impacts",
+        "disturbance: shoves",
+        "disturbance: vibration",
+        "disturbance: slow wobble",
+        "sensor: noise",
+        "sensor: constant bias",
+        "sensor: drifting bias",
+        "sensor: spikes",
+        "sensor: NaN and dropouts",
+        "robot: command delay",
+        "robot: velocity lag",
+    ):
         assert needed in families, needed
     per_family: dict = {}
     for s in load_suite("default"):
         per_family.setdefault(s.family, set()).add(s.level)
-    assert sum(len(v) > 1 for v in per_family.values()) >= 12            # several levels per family
+    assert sum(len(v) > 1 for v in per_family.values()) >= 12  # several levels per family
 
 
 def test_fig13_tells_the_papers_story_and_keeps_the_builders_draws():
@@ -101,12 +119,19 @@ goal_error_m = false
     f = tmp_path / "api.toml"
     f.write_text(text)
     from_file = load_scenario(f)
-    from_kwargs = Scenario(name="api", duration=12.0, start="retreat", task="none",
-                           guidance=[{"start": 4.0, "goal": [0.0, -0.45, 0.25], "profile": "weak", "max_force": 6.0,
-                                      "release": 1.5}],
-                           disturbance=[{"kind": "shove", "start": 1.0, "magnitude": 30.0, "duration": 0.2}],
-                           sensor={"bias": [3.0, 0.0, 0.0]}, robot={"command_delay": 0.016},
-                           expect={"goal_error_m": None})
+    from_kwargs = Scenario(
+        name="api",
+        duration=12.0,
+        start="retreat",
+        task="none",
+        guidance=[
+            {"start": 4.0, "goal": [0.0, -0.45, 0.25], "profile": "weak", "max_force": 6.0, "release": 1.5}
+        ],
+        disturbance=[{"kind": "shove", "start": 1.0, "magnitude": 30.0, "duration": 0.2}],
+        sensor={"bias": [3.0, 0.0, 0.0]},
+        robot={"command_delay": 0.016},
+        expect={"goal_error_m": None},
+    )
     assert from_file == from_kwargs
     assert from_file.initial_task is None and from_file.has_faults and from_file.expect.goal_error_m is None
     trial = draw_trial(from_file, 0, TASKS)
@@ -116,39 +141,63 @@ goal_error_m = false
 
 
 def test_a_train_of_impacts_and_each_kind_builds_its_actors():
-    sc = Scenario(name="kinds", duration=20.0, seed_variation=False, disturbance=[
-        {"kind": "impact", "start": 1.0, "end": 3.0, "rate": 2.0, "direction": [1, 0, 0]},
-        {"kind": "shove", "start": 4.0, "duration": 0.3},
-        {"kind": "vibration", "start": 5.0, "end": 7.0, "magnitude": 6.0},
-        {"kind": "wobble", "start": 8.0, "end": 14.0, "magnitude": 8.0, "frequency": 0.3, "direction": [0, 1, 0]},
-        {"kind": "noise", "start": 15.0, "end": 18.0, "magnitude": 2.0}])
+    sc = Scenario(
+        name="kinds",
+        duration=20.0,
+        seed_variation=False,
+        disturbance=[
+            {"kind": "impact", "start": 1.0, "end": 3.0, "rate": 2.0, "direction": [1, 0, 0]},
+            {"kind": "shove", "start": 4.0, "duration": 0.3},
+            {"kind": "vibration", "start": 5.0, "end": 7.0, "magnitude": 6.0},
+            {
+                "kind": "wobble",
+                "start": 8.0,
+                "end": 14.0,
+                "magnitude": 8.0,
+                "frequency": 0.3,
+                "direction": [0, 1, 0],
+            },
+            {"kind": "noise", "start": 15.0, "end": 18.0, "magnitude": 2.0},
+        ],
+    )
     trial = draw_trial(sc, 0, TASKS)
     kinds = [d.kind for d in trial.disturbances]
     assert kinds == ["impact"] * 4 + ["shove", "vibration", "wobble", "noise"]
     assert [d.start for d in trial.disturbances[:4]] == [1.0, 1.5, 2.0, 2.5]
     sched = trial.disturbance_schedule()
-    assert np.linalg.norm(sched(4.15)) == pytest.approx(40.0)                    # shove peak at its middle
-    assert sched(8.0 + 1 / 1.2)[1] == pytest.approx(8.0, rel=1e-3)               # wobble crest
+    assert np.linalg.norm(sched(4.15)) == pytest.approx(40.0)  # shove peak at its middle
+    assert sched(8.0 + 1 / 1.2)[1] == pytest.approx(8.0, rel=1e-3)  # wobble crest
 
 
-@pytest.mark.parametrize("text, match", [
-    ("duration = 10.0\nspeed = 2.0\n", "key 'speed': expected one of"),
-    ("name = 'x'\n", "key 'duration'"),
-    ("duration = -3.0\n", "key 'duration': expected a number > 0"),
-    ("duration = 10.0\n[[guidance]]\nstart = 3.0\ngoal = 'reach-left'\nprofile = 'sleepy'\n",
-     r"guidance\[0\].*key 'profile'"),
-    ("duration = 10.0\n[[guidance]]\nstart = 3.0\ngoal = [0.0, 1.0]\n", r"guidance\[0\].*key 'goal'"),
-    ("duration = 10.0\n[[guidance]]\ngoal = 'reach-left'\n", r"guidance\[0\].*key 'start'"),
-    ("duration = 10.0\n[[disturbance]]\nkind = 'earthquake'\nstart = 1.0\n", r"disturbance\[0\].*key 'kind'"),
-    ("duration = 10.0\n[[disturbance]]\nkind = 'vibration'\nstart = 1.0\n", r"disturbance\[0\].*key 'end'"),
-    ("duration = 10.0\n[[disturbance]]\nkind = 'impact'\nstart = 12.0\n", "inside the duration"),
-    ("duration = 10.0\n[sensor]\nbias = [1.0, 2.0]\n", r"sensor.*key 'bias'"),
-    ("duration = 10.0\n[sensor]\nnoize = 1.0\n", r"sensor.*key 'noize'"),
-    ("duration = 10.0\n[sensor]\nspike_rate = 1.5\n", "fraction"),
-    ("duration = 10.0\n[expect]\ngoal_error_m = -1.0\n", r"expect.*goal_error_m"),
-    ("duration = 10.0\n[robot]\ncommand_delay = 'soon'\n", r"robot.*command_delay"),
-    ("duration = [10.0\n", "valid TOML"),
-])
+@pytest.mark.parametrize(
+    "text, match",
+    [
+        ("duration = 10.0\nspeed = 2.0\n", "key 'speed': expected one of"),
+        ("name = 'x'\n", "key 'duration'"),
+        ("duration = -3.0\n", "key 'duration': expected a number > 0"),
+        (
+            "duration = 10.0\n[[guidance]]\nstart = 3.0\ngoal = 'reach-left'\nprofile = 'sleepy'\n",
+            r"guidance\[0\].*key 'profile'",
+        ),
+        ("duration = 10.0\n[[guidance]]\nstart = 3.0\ngoal = [0.0, 1.0]\n", r"guidance\[0\].*key 'goal'"),
+        ("duration = 10.0\n[[guidance]]\ngoal = 'reach-left'\n", r"guidance\[0\].*key 'start'"),
+        (
+            "duration = 10.0\n[[disturbance]]\nkind = 'earthquake'\nstart = 1.0\n",
+            r"disturbance\[0\].*key 'kind'",
+        ),
+        (
+            "duration = 10.0\n[[disturbance]]\nkind = 'vibration'\nstart = 1.0\n",
+            r"disturbance\[0\].*key 'end'",
+        ),
+        ("duration = 10.0\n[[disturbance]]\nkind = 'impact'\nstart = 12.0\n", "inside the duration"),
+        ("duration = 10.0\n[sensor]\nbias = [1.0, 2.0]\n", r"sensor.*key 'bias'"),
+        ("duration = 10.0\n[sensor]\nnoize = 1.0\n", r"sensor.*key 'noize'"),
+        ("duration = 10.0\n[sensor]\nspike_rate = 1.5\n", "fraction"),
+        ("duration = 10.0\n[expect]\ngoal_error_m = -1.0\n", r"expect.*goal_error_m"),
+        ("duration = 10.0\n[robot]\ncommand_delay = 'soon'\n", r"robot.*command_delay"),
+        ("duration = [10.0\n", "valid TOML"),
+    ],
+)
 def test_bad_files_get_one_clear_line(tmp_path, text, match):
     f = tmp_path / "bad.toml"
     f.write_text(text)

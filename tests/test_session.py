@@ -97,7 +97,8 @@ def test_the_same_seed_gives_the_same_session(trained, short_runs):
 
 
 def test_controller_under_sensor_faults_stays_finite_and_within_limits(trained):
-    faulty = load_scenario("short").replace(sensor={"nan_rate": 0.03, "spike_rate": 0.03, "dropout_rate": 0.01,
+    faulty = load_scenario("short").replace(sensor={"nan_rate": 0.03, "spike_rate": 0.03,
+                                                    "dropout_rate": 0.01,
                                                     "spike_magnitude": 1000.0})
     res = run_session(faulty, seed=4, models=trained.models, tasks=trained.tasks, reference=False)
     _command_ok(res)
@@ -158,7 +159,8 @@ def test_cli_session_writes_metrics_figures_and_animation(trained, tmp_path, cap
     for name in ("metrics.json", "session.png", "path3d.png", "session.gif", "session.npz"):
         assert (out / name).is_file() and (out / name).stat().st_size > 0, name
     m = json.loads((out / "metrics.json").read_text())
-    for key in ("false_detections", "max_deviation_m", "detection_latency_s", "goal_error_m", "wrong_switches",
+    for key in ("false_detections", "max_deviation_m", "detection_latency_s", "goal_error_m",
+                "wrong_switches",
                 "recognition_time_s", "recognized", "final_error_m", "human_work_J", "human_impulse_Ns",
                 "real_time_factor", "targets", "controller_parameters", "timing_s", "outputs"):
         assert key in m, key

@@ -40,29 +40,71 @@ def _trace(goal=LEFT, task="reach-left"):
     x[t >= 8.0] = goal
     v = np.gradient(x, DT, axis=0)
     h = np.zeros(T)
-    h[(t >= 5.9) & (t < 7.0)] = 0.98                            # detected 0.4 s after contact
-    h[(t >= 7.0) & (t < 8.5)] = 0.6                             # decaying after the let-go
+    h[(t >= 5.9) & (t < 7.0)] = 0.98  # detected 0.4 s after contact
+    h[(t >= 7.0) & (t < 8.5)] = 0.6  # decaying after the let-go
     beliefs = np.zeros((T, 4))
     beliefs[:, 1] = 1.0
-    beliefs[t >= 6.5] = [0.0, 0.0, 1.0, 0.0]                    # reach-left, 1.0 s after contact
+    beliefs[t >= 6.5] = [0.0, 0.0, 1.0, 0.0]  # reach-left, 1.0 s after contact
     touching = (t >= 5.5) & (t < 7.0)
     FH = np.zeros((T, 3))
     FH[touching, 0] = 10.0
     z = np.zeros((T, 3))
-    phases = [{"name": "retreat", "kind": "autonomous", "task": "retreat", "goal": list(RETREAT), "start": 0.0,
-               "end": 5.5},
-              {"name": "guide", "kind": "guidance", "task": task, "goal": list(goal), "start": 5.5, "end": 7.0,
-               "engagements": 1, "person_succeeded": True, "events": []},
-              {"name": "after", "kind": "autonomous", "task": task, "goal": list(goal), "start": 7.0,
-               "end": sc.duration}]
+    phases = [
+        {
+            "name": "retreat",
+            "kind": "autonomous",
+            "task": "retreat",
+            "goal": list(RETREAT),
+            "start": 0.0,
+            "end": 5.5,
+        },
+        {
+            "name": "guide",
+            "kind": "guidance",
+            "task": task,
+            "goal": list(goal),
+            "start": 5.5,
+            "end": 7.0,
+            "engagements": 1,
+            "person_succeeded": True,
+            "events": [],
+        },
+        {
+            "name": "after",
+            "kind": "autonomous",
+            "task": task,
+            "goal": list(goal),
+            "start": 7.0,
+            "end": sc.duration,
+        },
+    ]
     res = SessionResult(
-        scenario=sc, trial=trial, controller="paper", config=controller_config("paper"), seed=0, dt=DT,
+        scenario=sc,
+        trial=trial,
+        controller="paper",
+        config=controller_config("paper"),
+        seed=0,
+        dt=DT,
         task_names=("null", "retreat", "reach-left", "reach-right"),
-        attractors={"retreat": RETREAT, "reach-left": LEFT, "reach-right": LEFT * [-1, 1, 1]}, t=t, x=x,
-        x_dot=v, joints=np.zeros((T, 6)), x_dot_desired=v, x_dot_task=v, x_dot_admittance=z,
-        force_sensed=FH.copy(), force_human=FH, force_disturbance=z, h=h, energy=np.zeros(T), beliefs=beliefs,
-        person=np.where(touching, 0, -1), person_state=np.where(touching, PUSHING, 0), phases=phases,
-        timing={"loop_s": 1.4, "simulated_s": sc.duration})
+        attractors={"retreat": RETREAT, "reach-left": LEFT, "reach-right": LEFT * [-1, 1, 1]},
+        t=t,
+        x=x,
+        x_dot=v,
+        joints=np.zeros((T, 6)),
+        x_dot_desired=v,
+        x_dot_task=v,
+        x_dot_admittance=z,
+        force_sensed=FH.copy(),
+        force_human=FH,
+        force_disturbance=z,
+        h=h,
+        energy=np.zeros(T),
+        beliefs=beliefs,
+        person=np.where(touching, 0, -1),
+        person_state=np.where(touching, PUSHING, 0),
+        phases=phases,
+        timing={"loop_s": 1.4, "simulated_s": sc.duration},
+    )
     ref = copy.copy(res)
     ref.x = x.copy()
     ref.reference = None
@@ -85,10 +127,13 @@ def test_an_episode_that_outlasts_the_let_go_is_a_false_detection():
     count (episodes starting outside contact) said 0; its unexplained tail counts now."""
     res = _trace()
     t = res.t
-    res.h[(t >= 7.0) & (t < 15.0)] = 0.9                        # h never comes down
+    res.h[(t >= 7.0) & (t < 15.0)] = 0.9  # h never comes down
     m = compute_metrics(res)
-    allowed = 7.0 + predicted_release_time(DETECTOR["tank_size"], DETECTOR["trigger"], DETECTOR["dissipation"],
-                                           0.98) + RELEASE_MARGIN
+    allowed = (
+        7.0
+        + predicted_release_time(DETECTOR["tank_size"], DETECTOR["trigger"], DETECTOR["dissipation"], 0.98)
+        + RELEASE_MARGIN
+    )
     assert m.false_detections == 1
     f = m.false_detection_list[0]
     assert f.started_with_contact and f.episode_start_s == pytest.approx(5.9, abs=DT)
@@ -99,7 +144,7 @@ def test_an_episode_that_outlasts_the_let_go_is_a_false_detection():
 
 def test_h_up_at_the_contact_is_already_compliant_never_a_latency_of_zero():
     res = _trace()
-    res.h[(res.t >= 3.0) & (res.t < 7.0)] = 0.9                 # a false detection that the person meets
+    res.h[(res.t >= 3.0) & (res.t < 7.0)] = 0.9  # a false detection that the person meets
     m = compute_metrics(res)
     assert m.detection_status == ["already compliant"] and m.detection_latency_s == [None]
     assert m.targets["detection_latency_s"].ok is False
@@ -111,7 +156,7 @@ def test_the_deviation_skips_no_window_and_tolerates_only_small_time_shifts():
     res = _trace()
     t = res.t
     res.x = res.x.copy()
-    res.x[(t >= 9.0) & (t < 9.1)] += [0.0, 0.0, 0.012]           # a bump after the let-go, in h's tail: counted
+    res.x[(t >= 9.0) & (t < 9.1)] += [0.0, 0.0, 0.012]  # a bump after the let-go, in h's tail: counted
     m = compute_metrics(res)
     assert m.max_deviation_m == pytest.approx(0.012, abs=1e-9) and m.max_deviation_at_s >= 9.0
     assert m.targets["max_deviation_m"].ok is False
@@ -126,7 +171,7 @@ def test_the_deviation_skips_no_window_and_tolerates_only_small_time_shifts():
 
 def test_a_goal_that_is_no_task_scores_the_rest_position_and_any_task_switch():
     point = np.array([0.0, -0.45, 0.25])
-    res = _trace(goal=point, task=None)                       # the robot drove to reach-left instead
+    res = _trace(goal=point, task=None)  # the robot drove to reach-left instead
     res.x[res.t >= 8.0] = LEFT
     m = compute_metrics(res)
     g = m.guidance_phases[0]
@@ -140,9 +185,9 @@ def test_false_detections_of_the_pure_function():
     t = np.arange(1000) * DT
     h = np.zeros(1000)
     touch = np.zeros(1000, dtype=bool)
-    h[100:200] = 0.7                                            # nobody there
+    h[100:200] = 0.7  # nobody there
     touch[400:500] = True
-    h[420:560] = 0.98                                           # the person's, closed in time
+    h[420:560] = 0.98  # the person's, closed in time
     out = false_detections(t, h, touch, DETECTOR)
     assert len(out) == 1 and out[0].start_s == pytest.approx(t[100]) and not out[0].started_with_contact
 

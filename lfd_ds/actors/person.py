@@ -465,7 +465,8 @@ class SimulatedPerson:
             if p.conflict_time > 0.0:
                 a = math.radians(p.conflict_angle)
                 d = [g[0] - x[0], g[1] - x[1], g[2] - x[2]]
-                turned = (math.cos(a) * d[0] - math.sin(a) * d[1], math.sin(a) * d[0] + math.cos(a) * d[1], d[2])
+                c, s = math.cos(a), math.sin(a)
+                turned = (c * d[0] - s * d[1], s * d[0] + c * d[1], d[2])
                 self._decoy = (x[0] + turned[0], x[1] + turned[1], x[2] + turned[2])
         else:
             self.events.append((t, "re-engage"))

@@ -9,18 +9,20 @@ from __future__ import annotations
 import argparse
 import importlib
 
-SUMMARY = "run a benchmark and print its figures (tick, sim, lasa)"
+SUMMARY = "run a benchmark and print its figures (tick, sim, lasa, campaign)"
 EXAMPLES = """\
   lfd-ds bench tick                       controller step timing (median, p99)
   lfd-ds bench sim                        UR5 simulation real-time factor
   lfd-ds bench lasa --out lasa_out        LASA handwriting benchmark
   lfd-ds bench lasa --out lasa_out --shapes Angle CShape
+  lfd-ds bench campaign                   campaign throughput (sessions per minute per core)
 """
 
 BENCHMARKS: dict[str, str] = {
     "tick": "lfd_ds.commands.bench_tick",
     "sim": "lfd_ds.commands.bench_sim",
     "lasa": "lfd_ds.commands.bench_lasa",
+    "campaign": "lfd_ds.commands.bench_campaign",
 }
 
 

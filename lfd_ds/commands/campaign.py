@@ -31,18 +31,24 @@ EXAMPLES = """\
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--suite", default="smoke",
-                        help=f"a shipped suite ({', '.join(shipped_suites())}) or a folder of scenario files "
-                             "(default smoke)")
+    parser.add_argument(
+        "--suite",
+        default="smoke",
+        help=f"a shipped suite ({', '.join(shipped_suites())}) or a folder of scenario files (default smoke)",
+    )
     parser.add_argument("--seeds", type=int, default=1, help="seeds 0..N-1 per scenario (default 1)")
     parser.add_argument("--first-seed", type=int, default=0, help="first seed (default 0)")
-    parser.add_argument("--controller", default="proposed",
-                        help=f"one of {', '.join(CONTROLLERS)}, a comma-separated list, or 'all' "
-                             "(default proposed)")
+    parser.add_argument(
+        "--controller",
+        default="proposed",
+        help=f"one of {', '.join(CONTROLLERS)}, a comma-separated list, or 'all' (default proposed)",
+    )
     parser.add_argument("--jobs", type=int, help="local worker processes (default: one per core)")
     parser.add_argument("--scheduler", help="address of a Dask distributed scheduler (extra 'dist')")
     parser.add_argument("--models", help="folder of the task models (default OUT/models; trained if missing)")
-    parser.add_argument("--out", required=True, help="output folder: runs.jsonl, summary.json/.md, campaign.png")
+    parser.add_argument(
+        "--out", required=True, help="output folder: runs.jsonl, summary.json/.md, campaign.png"
+    )
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
@@ -52,8 +58,10 @@ def _controllers(text: str) -> list[str]:
     names = [c.strip() for c in text.split(",") if c.strip()]
     bad = [c for c in names if c not in CONTROLLERS]
     if not names or bad:
-        raise ConfigError(f"--controller: expected one of {list(CONTROLLERS)}, a comma-separated list or 'all', "
-                          f"found {text!r}")
+        raise ConfigError(
+            f"--controller: expected one of {list(CONTROLLERS)}, a comma-separated list or 'all', "
+            f"found {text!r}"
+        )
     return names
 
 
@@ -68,21 +76,27 @@ def run(args: argparse.Namespace) -> int:
     scenarios = load_suite(args.suite)
     runs = campaign_runs(scenarios, range(args.first_seed, args.first_seed + args.seeds), controllers)
     out = Path(args.out)
-    print(f"campaign: {len(scenarios)} scenarios x {args.seeds} seeds x {len(controllers)} controllers = "
-          f"{len(runs)} runs -> {out}")
+    print(
+        f"campaign: {len(scenarios)} scenarios x {args.seeds} seeds x {len(controllers)} controllers = "
+        f"{len(runs)} runs -> {out}"
+    )
     bar = tqdm(total=len(runs), desc="campaign", unit="run", disable=args.quiet, file=sys.stderr)
     interrupted = False
 
     def progress(done: int, total: int, row: dict) -> None:
         if bar.n == 0 and total < len(runs):
-            bar.update(len(runs) - total)        # already in runs.jsonl
-        bar.set_postfix_str(f"{row['scenario']} s{row['seed']} {row['controller']}: "
-                            f"{'ok' if row.get('passed') else 'MISSED'}", refresh=False)
+            bar.update(len(runs) - total)  # already in runs.jsonl
+        bar.set_postfix_str(
+            f"{row['scenario']} s{row['seed']} {row['controller']}: "
+            f"{'ok' if row.get('passed') else 'MISSED'}",
+            refresh=False,
+        )
         bar.update(1)
 
     try:
-        res = run_campaign(runs, out, models_dir=args.models, jobs=args.jobs, scheduler=args.scheduler,
-                           progress=progress)
+        res = run_campaign(
+            runs, out, models_dir=args.models, jobs=args.jobs, scheduler=args.scheduler, progress=progress
+        )
     except KeyboardInterrupt:
         interrupted = True
         res = None
@@ -95,16 +109,22 @@ def run(args: argparse.Namespace) -> int:
     summary = write_summary(rows, out, title=f"Campaign '{Path(str(args.suite)).name}'")
     plot_campaign(rows, out / "campaign.png")
     if res is not None:
-        print(f"ran {res.ran} runs ({res.skipped} already done) in {res.wall_s:.0f} s on {res.backend} "
-              f"({res.jobs} jobs)")
+        print(
+            f"ran {res.ran} runs ({res.skipped} already done) in {res.wall_s:.0f} s on {res.backend} "
+            f"({res.jobs} jobs)"
+        )
     for c in summary["controllers"]:
         pc = summary["per_controller"][c]
         print(f"  {c:<16} {pc['passed']}/{pc['runs']} runs met every target")
     if summary["errors"]:
         print(f"  {len(summary['errors'])} runs crashed (see summary.md)")
-    print(f"outputs: {out / 'runs.jsonl'}, {out / 'summary.md'}, {out / 'summary.json'}, {out / 'campaign.png'}")
+    print(
+        f"outputs: {out / 'runs.jsonl'}, {out / 'summary.md'}, {out / 'summary.json'}, {out / 'campaign.png'}"
+    )
     if interrupted:
-        print("lfd-ds campaign: interrupted; the finished runs are kept (re-run the command to go on)",
-              file=sys.stderr)
+        print(
+            "lfd-ds campaign: interrupted; the finished runs are kept (re-run the command to go on)",
+            file=sys.stderr,
+        )
         return 130
     return 0

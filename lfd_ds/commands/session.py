@@ -40,7 +40,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="seed of the scenario's variations, the sensor noise and the faults (default 0)")
     parser.add_argument("--gui", action="store_true", help="show the PyBullet window (runs in real time)")
     parser.add_argument("--scenario", default="fig13",
-                        help=f"a shipped scenario ({', '.join(shipped_scenarios())}) or a scenario .toml file "
+                        help=f"a shipped scenario ({', '.join(shipped_scenarios())}) or a scenario .toml "
+                             "file "
                              "(default fig13)")
     parser.add_argument("--controller", default="proposed", choices=list(CONTROLLERS),
                         help="controller (default proposed)")
@@ -126,7 +127,8 @@ def run(args: argparse.Namespace) -> int:
             dev = row["max_deviation_m"]
             dev = "n/a" if dev is None else f"{1000 * dev:.2f}"
             print(f"  {row['controller']:<16} {row['human_work_J']:>7.2f} {row['human_impulse_Ns']:>10.1f} "
-                  f"{row['tracking_error_rms_mps']:>9.4f} {dev:>7}  {'met' if row['passed'] else 'MISSED':<7}  "
+                  f"{row['tracking_error_rms_mps']:>9.4f} {dev:>7}  "
+                  f"{'met' if row['passed'] else 'MISSED':<7}  "
                   f"{', '.join(row['recognized_at_release'])}")
     print("outputs:")
     for k, v in outputs.items():

@@ -38,8 +38,17 @@ from lfd_ds.experiments.training import ensure_models
 from lfd_ds.experiments.trial import draw_trial
 from lfd_ds.robots.reach import check_reachable
 
-__all__ = ["RunSpec", "load_suite", "shipped_suites", "campaign_runs", "run_row", "run_campaign",
-           "read_rows", "CampaignResult", "ALL_CONTROLLERS"]
+__all__ = [
+    "RunSpec",
+    "load_suite",
+    "shipped_suites",
+    "campaign_runs",
+    "run_row",
+    "run_campaign",
+    "read_rows",
+    "CampaignResult",
+    "ALL_CONTROLLERS",
+]
 
 #: What ``--controller all`` runs.
 ALL_CONTROLLERS = tuple(CONTROLLERS)
@@ -57,8 +66,10 @@ def load_suite(suite: str | os.PathLike) -> list[Scenario]:
     if not path.is_dir():
         shipped = scenarios_dir() / "suites" / str(suite)
         if not shipped.is_dir():
-            raise ConfigError(f"suite: expected one of {shipped_suites()} or a folder of scenario files, "
-                              f"found {str(suite)!r}")
+            raise ConfigError(
+                f"suite: expected one of {shipped_suites()} or a folder of scenario files, "
+                f"found {str(suite)!r}"
+            )
         path = shipped
     files = sorted(path.glob("*.toml"))
     if not files:
@@ -85,7 +96,9 @@ class RunSpec:
         return f"{scenario_hash(self.scenario)}/{self.seed}/{self.controller}"
 
 
-def campaign_runs(scenarios: Sequence[Scenario], seeds: Iterable[int], controllers: Sequence[str]) -> list[RunSpec]:
+def campaign_runs(
+    scenarios: Sequence[Scenario], seeds: Iterable[int], controllers: Sequence[str]
+) -> list[RunSpec]:
     """Every (scenario, seed, controller), scenario-major."""
     for c in controllers:
         if c not in CONTROLLERS:
@@ -114,9 +127,16 @@ def _models_and_tasks(models_dir: str):
 def run_row(spec: RunSpec, models_dir: str) -> dict:
     """Run one (scenario, seed, controller) and return its row; never raises (an error is recorded)."""
     sc = spec.scenario
-    row = {"key": spec.key, "scenario": sc.name, "file": None if sc.path is None else str(sc.path),
-           "family": sc.family, "level": sc.level, "seed": spec.seed, "controller": spec.controller,
-           "lfd_ds_version": __version__}
+    row = {
+        "key": spec.key,
+        "scenario": sc.name,
+        "file": None if sc.path is None else str(sc.path),
+        "family": sc.family,
+        "level": sc.level,
+        "seed": spec.seed,
+        "controller": spec.controller,
+        "lfd_ds_version": __version__,
+    }
     t0 = time.perf_counter()
     try:
         models, tasks = _models_and_tasks(models_dir)
@@ -128,12 +148,22 @@ def run_row(spec: RunSpec, models_dir: str) -> dict:
         doc = m.to_dict()
         for g in doc["guidance_phases"]:
             g.pop("events", None)
-        row.update(metrics=doc, targets={k: e.ok for k, e in m.targets.items()}, passed=m.passed,
-                   failed_targets=m.failed_targets, error=None)
+        row.update(
+            metrics=doc,
+            targets={k: e.ok for k, e in m.targets.items()},
+            passed=m.passed,
+            failed_targets=m.failed_targets,
+            error=None,
+        )
     except Exception as exc:  # noqa: BLE001 - a crashing run is recorded and the campaign goes on
-        row.update(metrics=None, targets={}, passed=False, failed_targets=["error"],
-                   error=f"{type(exc).__name__}: {' '.join(str(exc).split())}",
-                   traceback=traceback.format_exc(limit=6))
+        row.update(
+            metrics=None,
+            targets={},
+            passed=False,
+            failed_targets=["error"],
+            error=f"{type(exc).__name__}: {' '.join(str(exc).split())}",
+            traceback=traceback.format_exc(limit=6),
+        )
     row["wall_s"] = round(time.perf_counter() - t0, 3)
     return row
 
@@ -141,6 +171,7 @@ def run_row(spec: RunSpec, models_dir: str) -> dict:
 # ------------------------------------------------------------------------------------------
 # the campaign
 # ------------------------------------------------------------------------------------------
+
 
 def read_rows(path: str | os.PathLike) -> list[dict]:
     """The rows of a ``runs.jsonl`` (a truncated last line, from an interruption, is skipped)."""
@@ -181,9 +212,16 @@ def _append(fh, row: dict) -> None:
     os.fsync(fh.fileno())
 
 
-def run_campaign(runs: Sequence[RunSpec], out: str | os.PathLike, *, models_dir: str | os.PathLike | None = None,
-                 jobs: int | None = None, scheduler: str | None = None, client=None,
-                 progress: Callable[[int, int, dict], None] | None = None) -> CampaignResult:
+def run_campaign(
+    runs: Sequence[RunSpec],
+    out: str | os.PathLike,
+    *,
+    models_dir: str | os.PathLike | None = None,
+    jobs: int | None = None,
+    scheduler: str | None = None,
+    client=None,
+    progress: Callable[[int, int, dict], None] | None = None,
+) -> CampaignResult:
     """Run ``runs`` (skipping those already in ``out/runs.jsonl``) and append a row for each.
 
     Parameters
@@ -206,7 +244,7 @@ def run_campaign(runs: Sequence[RunSpec], out: str | os.PathLike, *, models_dir:
     out.mkdir(parents=True, exist_ok=True)
     mdir = Path(models_dir) if models_dir is not None else out / "models"
     tasks = {n: check_reachable(t) for n, t in load_tasks().items()}
-    ensure_models(mdir, tasks)                            # trained once, here, not in every worker
+    ensure_models(mdir, tasks)  # trained once, here, not in every worker
     path = out / "runs.jsonl"
     done = {r.get("key") for r in read_rows(path)}
     todo = [r for r in runs if r.key not in done]
@@ -220,7 +258,7 @@ def run_campaign(runs: Sequence[RunSpec], out: str | os.PathLike, *, models_dir:
     if path.is_file() and path.stat().st_size:
         with open(path, "rb") as fh:
             fh.seek(-1, os.SEEK_END)
-            torn = fh.read(1) != b"\n"           # an interrupted write left half a line
+            torn = fh.read(1) != b"\n"  # an interrupted write left half a line
         if torn:
             with open(path, "a", encoding="utf-8") as fh:
                 fh.write("\n")
@@ -231,13 +269,14 @@ def run_campaign(runs: Sequence[RunSpec], out: str | os.PathLike, *, models_dir:
             backend = "dask"
             own = None
             if client is None:
-                from dask.distributed import Client   # optional extra 'dist'
+                from dask.distributed import Client  # optional extra 'dist'
 
                 client = own = Client(scheduler)
             try:
                 with parallel_config(backend="dask"):
                     for row in Parallel(n_jobs=-1, return_as="generator_unordered")(
-                            delayed(run_row)(r, str(mdir)) for r in todo):
+                        delayed(run_row)(r, str(mdir)) for r in todo
+                    ):
                         _append(fh, row)
                         new_rows.append(row)
                         if progress:
@@ -254,13 +293,21 @@ def run_campaign(runs: Sequence[RunSpec], out: str | os.PathLike, *, models_dir:
                     progress(len(new_rows), len(todo), row)
         else:
             backend = "loky"
-            parallel = Parallel(n_jobs=n_jobs, return_as="generator_unordered", batch_size=1,
-                                pre_dispatch="2*n_jobs")
+            parallel = Parallel(
+                n_jobs=n_jobs, return_as="generator_unordered", batch_size=1, pre_dispatch="2*n_jobs"
+            )
             for row in parallel(delayed(run_row)(r, str(mdir)) for r in todo):
                 _append(fh, row)
                 new_rows.append(row)
                 if progress:
                     progress(len(new_rows), len(todo), row)
     wall = time.perf_counter() - t0
-    return CampaignResult(out=out, rows=read_rows(path), ran=len(new_rows), skipped=skipped, wall_s=wall,
-                          jobs=n_jobs, backend=backend)
+    return CampaignResult(
+        out=out,
+        rows=read_rows(path),
+        ran=len(new_rows),
+        skipped=skipped,
+        wall_s=wall,
+        jobs=n_jobs,
+        backend=backend,
+    )

@@ -125,7 +125,8 @@ class SessionResult:
         arrays = {k: getattr(self, k) for k in (
             "t", "x", "x_dot", "joints", "x_dot_desired", "x_dot_task", "x_dot_admittance", "force_sensed",
             "force_human", "force_disturbance", "h", "energy", "beliefs", "person", "person_state")}
-        meta = {"scenario": self.scenario.as_dict(), "trial": self.trial.as_dict(), "controller": self.controller,
+        meta = {"scenario": self.scenario.as_dict(), "trial": self.trial.as_dict(),
+                "controller": self.controller,
                 "controller_config": self.config.as_dict(), "seed": self.seed, "dt": self.dt,
                 "task_names": list(self.task_names), "phases": self.phases,
                 "metrics": None if self.metrics is None else self.metrics.to_dict()}

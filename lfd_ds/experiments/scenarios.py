@@ -136,8 +136,9 @@ class _Where:
             raise self.fail(prefix + unknown[0], f"one of {sorted(allowed)}", unknown[0])
         return dict(data)
 
-    def number(self, key: str, v, *, low: float | None = None, positive: bool = False,
-               integer: bool = False) -> float:
+    def number(
+        self, key: str, v, *, low: float | None = None, positive: bool = False, integer: bool = False
+    ) -> float:
         ok = isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
         if ok and integer:
             ok = float(v).is_integer()
@@ -244,8 +245,18 @@ class DisturbanceSpec:
     rebound: float | None = None
     phase: tuple[float, float, float] | None = None
 
-    KEYS = ("kind", "start", "end", "magnitude", "direction", "frequency", "duration", "rate", "rebound",
-            "phase")
+    KEYS = (
+        "kind",
+        "start",
+        "end",
+        "magnitude",
+        "direction",
+        "frequency",
+        "duration",
+        "rate",
+        "rebound",
+        "phase",
+    )
 
     @classmethod
     def from_dict(cls, data, where: str = "disturbance") -> DisturbanceSpec:
@@ -265,7 +276,7 @@ class DisturbanceSpec:
         if self.direction != "random":
             d = w.point("direction", self.direction)
             if math.hypot(*d) == 0.0:
-                raise w.fail("direction", "a non-zero vector or \"random\"", list(d))
+                raise w.fail("direction", 'a non-zero vector or "random"', list(d))
             set_(self, "direction", d)
         if self.duration is None:
             set_(self, "duration", _DEFAULT_DURATION.get(self.kind))
@@ -332,12 +343,18 @@ class SensorSpec:
 
     @property
     def has_faults(self) -> bool:
-        return (any(self.bias) or any(self.drift) or self.spike_rate > 0 or self.nan_rate > 0
-                or self.dropout_rate > 0)
+        return (
+            any(self.bias)
+            or any(self.drift)
+            or self.spike_rate > 0
+            or self.nan_rate > 0
+            or self.dropout_rate > 0
+        )
 
     def without_faults(self) -> SensorSpec:
-        return dataclasses.replace(self, bias=(0.0, 0.0, 0.0), drift=(0.0, 0.0, 0.0), spike_rate=0.0,
-                                   nan_rate=0.0, dropout_rate=0.0)
+        return dataclasses.replace(
+            self, bias=(0.0, 0.0, 0.0), drift=(0.0, 0.0, 0.0), spike_rate=0.0, nan_rate=0.0, dropout_rate=0.0
+        )
 
 
 @dataclass(frozen=True)
@@ -473,8 +490,22 @@ class Scenario:
     expect: Expectations = field(default_factory=Expectations)
     path: Path | None = field(default=None, compare=False)
 
-    TOP_KEYS = ("name", "description", "family", "level", "duration", "start", "task", "seed_variation",
-                "guidance", "disturbance", "sensor", "robot", "variation", "expect")
+    TOP_KEYS = (
+        "name",
+        "description",
+        "family",
+        "level",
+        "duration",
+        "start",
+        "task",
+        "seed_variation",
+        "guidance",
+        "disturbance",
+        "sensor",
+        "robot",
+        "variation",
+        "expect",
+    )
 
     def __post_init__(self):
         where = f"scenario file {str(self.path)!r}" if self.path is not None else f"scenario {self.name!r}"
@@ -485,7 +516,7 @@ class Scenario:
         set_(self, "duration", w.number("duration", self.duration, positive=True))
         set_(self, "start", _task_or_point(w, "start", self.start))
         if not (isinstance(self.task, str) and self.task):
-            raise w.fail("task", "a task name or \"none\"", self.task)
+            raise w.fail("task", 'a task name or "none"', self.task)
         for name in ("seed_variation",):
             if not isinstance(getattr(self, name), bool):
                 raise w.fail(name, "true or false", getattr(self, name))
@@ -498,20 +529,38 @@ class Scenario:
             raise w.fail("guidance", "an array of tables [[guidance]]", self.guidance)
         if not isinstance(self.disturbance, (list, tuple)):
             raise w.fail("disturbance", "an array of tables [[disturbance]]", self.disturbance)
-        set_(self, "guidance", tuple(_coerce(GuidanceSpec, g, f"{where}: guidance[{i}]")
-                                     for i, g in enumerate(self.guidance)))
-        set_(self, "disturbance", tuple(_coerce(DisturbanceSpec, d, f"{where}: disturbance[{i}]")
-                                        for i, d in enumerate(self.disturbance)))
-        for name, cls in (("sensor", SensorSpec), ("robot", RobotSpec), ("variation", Variation),
-                          ("expect", Expectations)):
+        set_(
+            self,
+            "guidance",
+            tuple(_coerce(GuidanceSpec, g, f"{where}: guidance[{i}]") for i, g in enumerate(self.guidance)),
+        )
+        set_(
+            self,
+            "disturbance",
+            tuple(
+                _coerce(DisturbanceSpec, d, f"{where}: disturbance[{i}]")
+                for i, d in enumerate(self.disturbance)
+            ),
+        )
+        for name, cls in (
+            ("sensor", SensorSpec),
+            ("robot", RobotSpec),
+            ("variation", Variation),
+            ("expect", Expectations),
+        ):
             set_(self, name, _coerce(cls, getattr(self, name), f"{where}: {name}"))
         starts = [g.start for g in self.guidance]
         if starts != sorted(starts) or any(s >= self.duration for s in starts):
-            raise w.fail("guidance", f"increasing start times inside the duration ({self.duration:g} s)", starts)
+            raise w.fail(
+                "guidance", f"increasing start times inside the duration ({self.duration:g} s)", starts
+            )
         for i, d in enumerate(self.disturbance):
             if d.start >= self.duration or (d.end is not None and d.end > self.duration):
-                raise w.fail(f"disturbance[{i}]", f"a window inside the duration ({self.duration:g} s)",
-                             [d.start, d.end])
+                raise w.fail(
+                    f"disturbance[{i}]",
+                    f"a window inside the duration ({self.duration:g} s)",
+                    [d.start, d.end],
+                )
 
     # -- construction ----------------------------------------------------------------------------
     @classmethod
@@ -534,8 +583,9 @@ class Scenario:
             with open(p, "rb") as fh:
                 data = tomllib.load(fh)
         except tomllib.TOMLDecodeError as exc:
-            raise ConfigError(f"scenario file {str(p)!r}: expected valid TOML, found a syntax error "
-                              f"({exc})") from exc
+            raise ConfigError(
+                f"scenario file {str(p)!r}: expected valid TOML, found a syntax error ({exc})"
+            ) from exc
         return cls.from_dict(data, path=p)
 
     def replace(self, **changes) -> Scenario:
@@ -552,8 +602,12 @@ class Scenario:
     def tasks(self) -> tuple[str, ...]:
         """Every task the scenario names, in order of appearance."""
         names = []
-        for n in ([self.start] if isinstance(self.start, str) else []) + [self.initial_task] + \
-                 [g.goal_task for g in self.guidance] + list(self.expect.tasks or ()):
+        for n in (
+            ([self.start] if isinstance(self.start, str) else [])
+            + [self.initial_task]
+            + [g.goal_task for g in self.guidance]
+            + list(self.expect.tasks or ())
+        ):
             if n is not None and n not in names:
                 names.append(n)
         return tuple(names)
@@ -562,7 +616,9 @@ class Scenario:
         """Raise ConfigError if a task of the scenario is not in ``known`` (names)."""
         missing = [t for t in self.tasks if t not in known]
         if missing:
-            where = f"scenario file {str(self.path)!r}" if self.path is not None else f"scenario {self.name!r}"
+            where = (
+                f"scenario file {str(self.path)!r}" if self.path is not None else f"scenario {self.name!r}"
+            )
             raise ConfigError(f"{where}: expected tasks among {sorted(known)}, found unknown {missing}")
 
     @property
@@ -572,6 +628,7 @@ class Scenario:
 
     def as_dict(self) -> dict:
         """The scenario as a JSON-ready mapping with the file's keys (None for unset values)."""
+
         def plain(obj):
             if dataclasses.is_dataclass(obj):
                 return {f.name: plain(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
@@ -603,6 +660,7 @@ def load_scenario(name_or_path: str | os.PathLike | Scenario) -> Scenario:
         return Scenario.from_file(text)
     path = scenarios_dir() / f"{text}.toml"
     if not path.is_file():
-        raise ConfigError(f"scenario: expected one of {shipped_scenarios()} or a path to a .toml file, "
-                          f"found {text!r}")
+        raise ConfigError(
+            f"scenario: expected one of {shipped_scenarios()} or a path to a .toml file, found {text!r}"
+        )
     return Scenario.from_file(path)

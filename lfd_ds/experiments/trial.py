@@ -64,9 +64,16 @@ class GuidanceTrial:
     release: str | float
 
     def as_dict(self) -> dict:
-        return {"name": self.name, "start_s": self.start, "goal": list(self.goal), "task": self.task,
-                "via": [list(v) for v in self.via], "profile": self.profile, "release": self.release,
-                "params": self.params.as_dict()}
+        return {
+            "name": self.name,
+            "start_s": self.start,
+            "goal": list(self.goal),
+            "task": self.task,
+            "via": [list(v) for v in self.via],
+            "profile": self.profile,
+            "release": self.release,
+            "params": self.params.as_dict(),
+        }
 
 
 @dataclass(frozen=True)
@@ -122,8 +129,9 @@ class Trial:
 
     def without_faults(self) -> Trial:
         """The reference: no disturbances, no sensor or robot faults (noise and zeroing kept)."""
-        return dataclasses.replace(self, disturbances=(), faults=SensorFaults(seed=self.faults.seed),
-                                   robot=RobotSpec())
+        return dataclasses.replace(
+            self, disturbances=(), faults=SensorFaults(seed=self.faults.seed), robot=RobotSpec()
+        )
 
     def as_dict(self) -> dict:
         def dist(d) -> dict:
@@ -136,11 +144,17 @@ class Trial:
                     out[k] = list(getattr(d, k))
             return out
 
-        return {"scenario": self.scenario.as_dict(), "seed": self.seed, "start_position": list(self.start_position),
-                "initial_task": self.initial_task, "guidances": [g.as_dict() for g in self.guidances],
-                "disturbances": [dist(d) for d in self.disturbances],
-                "sensor": dataclasses.asdict(self.sensor), "faults": dataclasses.asdict(self.faults),
-                "robot": dataclasses.asdict(self.robot)}
+        return {
+            "scenario": self.scenario.as_dict(),
+            "seed": self.seed,
+            "start_position": list(self.start_position),
+            "initial_task": self.initial_task,
+            "guidances": [g.as_dict() for g in self.guidances],
+            "disturbances": [dist(d) for d in self.disturbances],
+            "sensor": dataclasses.asdict(self.sensor),
+            "faults": dataclasses.asdict(self.faults),
+            "robot": dataclasses.asdict(self.robot),
+        }
 
 
 class _Draw:
@@ -201,21 +215,39 @@ def _disturbances(spec: DisturbanceSpec, d: _Draw, fixed_rng, var, index: int, s
         out = []
         for t in times:
             u = direction()
-            out.append(Impact(t, spec.duration, mag, u, rebound=spec.rebound) if kind == "impact"
-                       else Shove(t, spec.duration, mag, u))
+            out.append(
+                Impact(t, spec.duration, mag, u, rebound=spec.rebound)
+                if kind == "impact"
+                else Shove(t, spec.duration, mag, u)
+            )
         return out
     end = spec.end + shift
     length = end - start
     if kind == "noise":
         noise_seed = [0 if seed is None else int(seed), index]
-        return [ForceNoise(start, length, mag, spec.frequency, seed=int(np.random.SeedSequence(noise_seed)
-                                                                         .generate_state(1)[0]))]
+        return [
+            ForceNoise(
+                start,
+                length,
+                mag,
+                spec.frequency,
+                seed=int(np.random.SeedSequence(noise_seed).generate_state(1)[0]),
+            )
+        ]
     u = np.asarray(direction(), dtype=float)
     u = u / np.linalg.norm(u)
     if kind == "wobble":
         freq = spec.frequency
-        return [Wobble(start, length, tuple(float(a) for a in mag * u), freq, phase=(0.0, 0.0, 0.0),
-                       fade=min(0.25 / freq, length / 2))]
+        return [
+            Wobble(
+                start,
+                length,
+                tuple(float(a) for a in mag * u),
+                freq,
+                phase=(0.0, 0.0, 0.0),
+                fade=min(0.25 / freq, length / 2),
+            )
+        ]
     amp = tuple(float(a) for a in np.abs(u) * mag)
     lo_hi = var.vibration_frequency if var else None
     freq = d.uniform(spec.frequency, *lo_hi) if lo_hi else spec.frequency
@@ -236,7 +268,7 @@ def draw_trial(scenario: Scenario, seed: int | None, tasks: Mapping) -> Trial:
     scenario.check_tasks(tasks)
     vary = scenario.seed_variation and seed is not None
     rng = np.random.default_rng([int(seed), 5]) if vary else None
-    fixed_rng = np.random.default_rng([0 if seed is None else int(seed), 6])   # for "random" directions
+    fixed_rng = np.random.default_rng([0 if seed is None else int(seed), 6])  # for "random" directions
     d = _Draw(rng)
     var = scenario.variation if vary else None
     # the start
@@ -252,8 +284,10 @@ def draw_trial(scenario: Scenario, seed: int | None, tasks: Mapping) -> Trial:
     g_starts = [d.jitter(g.start, scenario.variation.guidance_start) for g in specs]
     vias = [tuple(tuple(d.jitter(c, scenario.variation.via) for c in p) for p in g.via) for g in specs]
     person_rng = rng if (rng is not None and scenario.variation.person) else None
-    params = [person_params(g.profile, person_rng, **({"max_force": g.max_force} if g.max_force else {}))
-              for g in specs]
+    params = [
+        person_params(g.profile, person_rng, **({"max_force": g.max_force} if g.max_force else {}))
+        for g in specs
+    ]
     guidances = []
     for g, t0, via, prm in zip(specs, g_starts, vias, params, strict=True):
         goal, task = _point(g.goal, tasks, "guidance goal")
@@ -265,10 +299,26 @@ def draw_trial(scenario: Scenario, seed: int | None, tasks: Mapping) -> Trial:
     items = [it for it in items if it.start < scenario.duration]
     items.sort(key=lambda it: it.start)
     s = scenario.sensor
-    sensor = FTSensorModel(force_noise=s.noise, torque_noise=s.torque_noise, force_bias=s.zeroing,
-                           torque_bias=s.torque_zeroing)
-    faults = SensorFaults(bias=s.bias, drift=s.drift, spike_rate=s.spike_rate, spike_magnitude=s.spike_magnitude,
-                          nan_rate=s.nan_rate, dropout_rate=s.dropout_rate, seed=0 if seed is None else int(seed))
-    return Trial(scenario=scenario, seed=None if seed is None else int(seed), start_position=start,
-                 initial_task=scenario.initial_task, guidances=tuple(guidances), disturbances=tuple(items),
-                 sensor=sensor, faults=faults, robot=scenario.robot)
+    sensor = FTSensorModel(
+        force_noise=s.noise, torque_noise=s.torque_noise, force_bias=s.zeroing, torque_bias=s.torque_zeroing
+    )
+    faults = SensorFaults(
+        bias=s.bias,
+        drift=s.drift,
+        spike_rate=s.spike_rate,
+        spike_magnitude=s.spike_magnitude,
+        nan_rate=s.nan_rate,
+        dropout_rate=s.dropout_rate,
+        seed=0 if seed is None else int(seed),
+    )
+    return Trial(
+        scenario=scenario,
+        seed=None if seed is None else int(seed),
+        start_position=start,
+        initial_task=scenario.initial_task,
+        guidances=tuple(guidances),
+        disturbances=tuple(items),
+        sensor=sensor,
+        faults=faults,
+        robot=scenario.robot,
+    )

@@ -14,5 +14,6 @@ from lfd_ds.robots.point import PointRobot
 from lfd_ds.robots.reach import check_reachable
 from lfd_ds.robots.ur5 import HOME_Q, TOOL_DOWN, UR5Sim
 
-__all__ = ["Observation", "Robot", "RobotStatus", "SimulatedRobot", "check_robot", "FaultyRobot", "SensorFaults",
+__all__ = ["Observation", "Robot", "RobotStatus", "SimulatedRobot", "check_robot", "FaultyRobot",
+           "SensorFaults",
            "FTSensorModel", "PointRobot", "check_reachable", "HOME_Q", "TOOL_DOWN", "UR5Sim"]

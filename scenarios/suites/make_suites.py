@@ -42,10 +42,13 @@ def table(name: str, **kw) -> str:
     return f"\n[{name}]\n" + "".join(f"{k} = {v}\n" for k, v in kw.items())
 
 
-def scenario(name, family, level, description, duration=14.0, body="", expect=None,
-             variation: str = "") -> tuple[str, str]:
-    text = (f'# {description}\nname = "{name}"\ndescription = "{description}"\nfamily = "{family}"\n'
-            f'level = "{level}"\n' + BASE.format(duration=duration, variation=variation) + body)
+def scenario(
+    name, family, level, description, duration=14.0, body="", expect=None, variation: str = ""
+) -> tuple[str, str]:
+    text = (
+        f'# {description}\nname = "{name}"\ndescription = "{description}"\nfamily = "{family}"\n'
+        f'level = "{level}"\n' + BASE.format(duration=duration, variation=variation) + body
+    )
     if expect:
         text += table("expect", **expect)
     return name, text
@@ -57,109 +60,289 @@ def default_suite() -> list[tuple[str, str]]:
     task = {"tasks": '["reach-left"]'}
     # -- people ------------------------------------------------------------------------------
     for f in (5, 8):
-        add(scenario(f"people-weak-{f}N", "people: weak", f"{f} N",
-                     f"a weak person (at most {f} N) guides the robot to reach-left",
-                     16.0, guide(profile='"weak"', max_force=float(f)), task))
-    add(scenario("people-strong", "people: strong", "30-40 N", "a strong person (30-40 N) guides to reach-left",
-                 14.0, guide(profile='"strong"'), task))
-    add(scenario("people-hesitant", "people: hesitant", "bursts", "a hesitant person pushes in bursts to reach-left",
-                 18.0, guide(profile='"hesitant"'), task))
-    add(scenario("people-oscillatory", "people: oscillatory", "6 N at 2.5 Hz",
-                 "an oscillatory hand (6 N push-pull at 2.5 Hz) guides to reach-left", 14.0,
-                 guide(profile='"oscillatory"'), task))
-    add(scenario("people-conflicting", "people: conflicting", "0.8 s off by 90 deg",
-                 "a person first heads 90 degrees off for 0.8 s, then guides to reach-left", 16.0,
-                 guide(profile='"conflicting"'), task))
-    for level, point in (("between the tasks", "[0.0, -0.45, 0.25]"), ("left, mid-height", "[-0.15, -0.40, 0.30]"),
-                         ("right, low", "[0.12, -0.55, 0.22]"), ("5 cm from reach-left", "[-0.17, -0.50, 0.18]")):
+        add(
+            scenario(
+                f"people-weak-{f}N",
+                "people: weak",
+                f"{f} N",
+                f"a weak person (at most {f} N) guides the robot to reach-left",
+                16.0,
+                guide(profile='"weak"', max_force=float(f)),
+                task,
+            )
+        )
+    add(
+        scenario(
+            "people-strong",
+            "people: strong",
+            "30-40 N",
+            "a strong person (30-40 N) guides to reach-left",
+            14.0,
+            guide(profile='"strong"'),
+            task,
+        )
+    )
+    add(
+        scenario(
+            "people-hesitant",
+            "people: hesitant",
+            "bursts",
+            "a hesitant person pushes in bursts to reach-left",
+            18.0,
+            guide(profile='"hesitant"'),
+            task,
+        )
+    )
+    add(
+        scenario(
+            "people-oscillatory",
+            "people: oscillatory",
+            "6 N at 2.5 Hz",
+            "an oscillatory hand (6 N push-pull at 2.5 Hz) guides to reach-left",
+            14.0,
+            guide(profile='"oscillatory"'),
+            task,
+        )
+    )
+    add(
+        scenario(
+            "people-conflicting",
+            "people: conflicting",
+            "0.8 s off by 90 deg",
+            "a person first heads 90 degrees off for 0.8 s, then guides to reach-left",
+            16.0,
+            guide(profile='"conflicting"'),
+            task,
+        )
+    )
+    for level, point in (
+        ("between the tasks", "[0.0, -0.45, 0.25]"),
+        ("left, mid-height", "[-0.15, -0.40, 0.30]"),
+        ("right, low", "[0.12, -0.55, 0.22]"),
+        ("5 cm from reach-left", "[-0.17, -0.50, 0.18]"),
+    ):
         slug = level.replace(" ", "-").replace(",", "")
-        add(scenario(f"people-offtask-{slug}", "people: goal is no task", level,
-                     f"a person guides the tool to {point}, a point that is no task ({level})", 16.0,
-                     guide(goal=point, release='"goal"'), {"tasks": "[]"}))
+        add(
+            scenario(
+                f"people-offtask-{slug}",
+                "people: goal is no task",
+                level,
+                f"a person guides the tool to {point}, a point that is no task ({level})",
+                16.0,
+                guide(goal=point, release='"goal"'),
+                {"tasks": "[]"},
+            )
+        )
     for t in (0.6, 1.2):
-        add(scenario(f"people-abrupt-{t:.1f}s", "people: abrupt let-go", f"{t} s",
-                     f"a person guides toward reach-left and lets go abruptly after {t} s", 14.0,
-                     guide(release=t), {"tasks": "false", "goal_error_m": "false"}))
-    add(scenario("people-never-hands-over", "people: never hands over", "to the goal",
-                 "a person pushes all the way to reach-left and never hands over", 16.0,
-                 guide(release='"goal"'), task))
+        add(
+            scenario(
+                f"people-abrupt-{t:.1f}s",
+                "people: abrupt let-go",
+                f"{t} s",
+                f"a person guides toward reach-left and lets go abruptly after {t} s",
+                14.0,
+                guide(release=t),
+                {"tasks": "false", "goal_error_m": "false"},
+            )
+        )
+    add(
+        scenario(
+            "people-never-hands-over",
+            "people: never hands over",
+            "to the goal",
+            "a person pushes all the way to reach-left and never hands over",
+            16.0,
+            guide(release='"goal"'),
+            task,
+        )
+    )
     # -- disturbances while moving and at rest -----------------------------------------------------
     none = {"tasks": "[]"}
     for ms, when in ((10, "moving"), (20, "rest")):
         t0, t1 = (0.4, 2.4) if when == "moving" else (5.0, 8.0)
-        add(scenario(f"dist-impacts-{ms}ms-{when}", "disturbance: impacts", f"{ms} ms at {when}",
-                     f"trains of 40-60 N impacts of {ms} ms while the robot is at {when}", 10.0,
-                     disturbance(kind='"impact"', start=t0, end=t1, rate=2.0, magnitude=55.0,
-                                 duration=ms / 1000), none))
+        add(
+            scenario(
+                f"dist-impacts-{ms}ms-{when}",
+                "disturbance: impacts",
+                f"{ms} ms at {when}",
+                f"trains of 40-60 N impacts of {ms} ms while the robot is at {when}",
+                10.0,
+                disturbance(kind='"impact"', start=t0, end=t1, rate=2.0, magnitude=55.0, duration=ms / 1000),
+                none,
+            )
+        )
     for ms in (100, 200, 400):
         for when in ("moving", "rest"):
             t0 = 0.8 if when == "moving" else 5.0
-            add(scenario(f"dist-shove-{ms}ms-{when}", "disturbance: shoves", f"{ms} ms at {when}",
-                         f"a 40 N shove of {ms} ms while the robot is at {when}", 9.0,
-                         disturbance(kind='"shove"', start=t0, magnitude=40.0, duration=ms / 1000), none))
+            add(
+                scenario(
+                    f"dist-shove-{ms}ms-{when}",
+                    "disturbance: shoves",
+                    f"{ms} ms at {when}",
+                    f"a 40 N shove of {ms} ms while the robot is at {when}",
+                    9.0,
+                    disturbance(kind='"shove"', start=t0, magnitude=40.0, duration=ms / 1000),
+                    none,
+                )
+            )
     for amp in (6.0, 10.0):
-        add(scenario(f"dist-vibration-{amp:.0f}N", "disturbance: vibration", f"{amp:.0f} N, 10-25 Hz",
-                     f"vibration of {amp:.0f} N at 10-25 Hz while moving and at rest", 10.0,
-                     disturbance(kind='"vibration"', start=0.5, end=8.0, magnitude=amp, frequency=15.0),
-                     none, variation="vibration_frequency = [10.0, 25.0]\n"))
+        add(
+            scenario(
+                f"dist-vibration-{amp:.0f}N",
+                "disturbance: vibration",
+                f"{amp:.0f} N, 10-25 Hz",
+                f"vibration of {amp:.0f} N at 10-25 Hz while moving and at rest",
+                10.0,
+                disturbance(kind='"vibration"', start=0.5, end=8.0, magnitude=amp, frequency=15.0),
+                none,
+                variation="vibration_frequency = [10.0, 25.0]\n",
+            )
+        )
     for f, amp in ((0.3, 8.0), (0.5, 10.0), (1.0, 10.0)):
-        add(scenario(f"dist-wobble-{f:.1f}Hz", "disturbance: slow wobble", f"{amp:.0f} N at {f} Hz",
-                     f"a cable-like wobble of {amp:.0f} N at {f} Hz at rest", 14.0,
-                     disturbance(kind='"wobble"', start=4.5, end=12.5, magnitude=amp, frequency=f), none))
-    add(scenario("dist-force-noise", "disturbance: random force", "3 N RMS, 10 Hz",
-                 "band-limited random force of 3 N RMS on the tool, moving and at rest", 10.0,
-                 disturbance(kind='"noise"', start=0.5, end=9.0, magnitude=3.0, frequency=10.0), none))
+        add(
+            scenario(
+                f"dist-wobble-{f:.1f}Hz",
+                "disturbance: slow wobble",
+                f"{amp:.0f} N at {f} Hz",
+                f"a cable-like wobble of {amp:.0f} N at {f} Hz at rest",
+                14.0,
+                disturbance(kind='"wobble"', start=4.5, end=12.5, magnitude=amp, frequency=f),
+                none,
+            )
+        )
+    add(
+        scenario(
+            "dist-force-noise",
+            "disturbance: random force",
+            "3 N RMS, 10 Hz",
+            "band-limited random force of 3 N RMS on the tool, moving and at rest",
+            10.0,
+            disturbance(kind='"noise"', start=0.5, end=9.0, magnitude=3.0, frequency=10.0),
+            none,
+        )
+    )
     # -- sensor ------------------------------------------------------------------------------
     for n in (1.0, 2.0):
-        add(scenario(f"sensor-noise-{n:.0f}N", "sensor: noise", f"{n:.0f} N RMS",
-                     f"F/T noise of {n:.0f} N RMS per axis; a guidance to reach-left", 14.0,
-                     guide() + table("sensor", noise=n), task))
-    for level, vec in (("2 N +x", "[2.0, 0.0, 0.0]"), ("5 N -y", "[0.0, -5.0, 0.0]"),
-                       ("5 N diagonal", "[2.9, 2.9, -2.9]"), ("8 N +z", "[0.0, 0.0, 8.0]"),
-                       ("8 N -x", "[-8.0, 0.0, 0.0]")):
+        add(
+            scenario(
+                f"sensor-noise-{n:.0f}N",
+                "sensor: noise",
+                f"{n:.0f} N RMS",
+                f"F/T noise of {n:.0f} N RMS per axis; a guidance to reach-left",
+                14.0,
+                guide() + table("sensor", noise=n),
+                task,
+            )
+        )
+    for level, vec in (
+        ("2 N +x", "[2.0, 0.0, 0.0]"),
+        ("5 N -y", "[0.0, -5.0, 0.0]"),
+        ("5 N diagonal", "[2.9, 2.9, -2.9]"),
+        ("8 N +z", "[0.0, 0.0, 8.0]"),
+        ("8 N -x", "[-8.0, 0.0, 0.0]"),
+    ):
         slug = level.replace(" ", "").replace("+", "p").replace("-", "m")
-        add(scenario(f"sensor-bias-{slug}", "sensor: constant bias", level,
-                     f"a constant F/T offset of {level}; a guidance to reach-left", 14.0,
-                     guide() + table("sensor", bias=vec), task))
-    for rate, vec in ((0.02, "[0.02, 0.0, 0.0]"), (0.05, "[0.0, 0.035, 0.035]"), (0.1, "[-0.06, 0.06, 0.05]")):
-        add(scenario(f"sensor-drift-{rate:.2f}", "sensor: drifting bias", f"{rate} N/s",
-                     f"an F/T offset drifting at {rate} N/s; a guidance to reach-left at 12 s", 30.0,
-                     guide(start=12.0) + table("sensor", drift=vec), task))
+        add(
+            scenario(
+                f"sensor-bias-{slug}",
+                "sensor: constant bias",
+                level,
+                f"a constant F/T offset of {level}; a guidance to reach-left",
+                14.0,
+                guide() + table("sensor", bias=vec),
+                task,
+            )
+        )
+    for rate, vec in (
+        (0.02, "[0.02, 0.0, 0.0]"),
+        (0.05, "[0.0, 0.035, 0.035]"),
+        (0.1, "[-0.06, 0.06, 0.05]"),
+    ):
+        add(
+            scenario(
+                f"sensor-drift-{rate:.2f}",
+                "sensor: drifting bias",
+                f"{rate} N/s",
+                f"an F/T offset drifting at {rate} N/s; a guidance to reach-left at 12 s",
+                30.0,
+                guide(start=12.0) + table("sensor", drift=vec),
+                task,
+            )
+        )
     for pct in (2, 5, 10):
-        add(scenario(f"sensor-spikes-{pct}pct", "sensor: spikes", f"{pct} % of ticks, 70-280 N",
-                     f"in-range spikes of 70-280 N on {pct} % of the ticks; a guidance to reach-left", 14.0,
-                     guide() + table("sensor", spike_rate=pct / 100, spike_magnitude=280.0), task))
+        add(
+            scenario(
+                f"sensor-spikes-{pct}pct",
+                "sensor: spikes",
+                f"{pct} % of ticks, 70-280 N",
+                f"in-range spikes of 70-280 N on {pct} % of the ticks; a guidance to reach-left",
+                14.0,
+                guide() + table("sensor", spike_rate=pct / 100, spike_magnitude=280.0),
+                task,
+            )
+        )
     for mult in (1, 5):
-        add(scenario(f"sensor-nan-dropout-{mult}x", "sensor: NaN and dropouts", f"{mult}x default rates",
-                     f"NaN samples and dropouts at {mult} times the default rates; a guidance to reach-left",
-                     14.0, guide() + table("sensor", nan_rate=0.01 * mult, dropout_rate=0.005 * mult), task))
+        add(
+            scenario(
+                f"sensor-nan-dropout-{mult}x",
+                "sensor: NaN and dropouts",
+                f"{mult}x default rates",
+                f"NaN samples and dropouts at {mult} times the default rates; a guidance to reach-left",
+                14.0,
+                guide() + table("sensor", nan_rate=0.01 * mult, dropout_rate=0.005 * mult),
+                task,
+            )
+        )
     # -- robot -------------------------------------------------------------------------------
     for ms in (8, 24, 48):
-        add(scenario(f"robot-delay-{ms}ms", "robot: command delay", f"{ms} ms",
-                     f"velocity commands reach the robot {ms} ms late; a guidance to reach-left", 14.0,
-                     guide() + table("robot", command_delay=ms / 1000), task))
+        add(
+            scenario(
+                f"robot-delay-{ms}ms",
+                "robot: command delay",
+                f"{ms} ms",
+                f"velocity commands reach the robot {ms} ms late; a guidance to reach-left",
+                14.0,
+                guide() + table("robot", command_delay=ms / 1000),
+                task,
+            )
+        )
     for ms in (20, 50):
-        add(scenario(f"robot-lag-{ms}ms", "robot: velocity lag", f"{ms} ms",
-                     f"a first-order lag of {ms} ms in the velocity loop; a guidance to reach-left", 14.0,
-                     guide() + table("robot", velocity_lag=ms / 1000), task))
+        add(
+            scenario(
+                f"robot-lag-{ms}ms",
+                "robot: velocity lag",
+                f"{ms} ms",
+                f"a first-order lag of {ms} ms in the velocity loop; a guidance to reach-left",
+                14.0,
+                guide() + table("robot", velocity_lag=ms / 1000),
+                task,
+            )
+        )
     return out
 
 
 def smoke_suite() -> list[tuple[str, str]]:
-    picks = {"people-offtask-between-the-tasks", "dist-wobble-0.3Hz", "sensor-bias-5Nmy",
-             "sensor-spikes-5pct", "robot-delay-24ms"}
+    picks = {
+        "people-offtask-between-the-tasks",
+        "dist-wobble-0.3Hz",
+        "sensor-bias-5Nmy",
+        "sensor-spikes-5pct",
+        "robot-delay-24ms",
+    }
     return [s for s in default_suite() if s[0] in picks]
 
 
 def main() -> None:
     shipped = HERE.parent
-    for folder, scenarios, copies in (("default", default_suite(), ("fig13",)),
-                                      ("smoke", smoke_suite(), ("short",))):
+    for folder, scenarios, copies in (
+        ("default", default_suite(), ("fig13",)),
+        ("smoke", smoke_suite(), ("short",)),
+    ):
         target = HERE / folder
         target.mkdir(exist_ok=True)
         for old in target.glob("*.toml"):
             old.unlink()
-        for name in copies:                      # the seeds of the paper's story
+        for name in copies:  # the seeds of the paper's story
             scenarios = [*scenarios, (name, (shipped / f"{name}.toml").read_text())]
         for name, text in scenarios:
             (target / f"{name}.toml").write_text(text)

@@ -32,8 +32,13 @@ WORST = {
     "final_error_m": ("final_error_m", "max", "m"),
     "human_impulse_total_Ns": ("human_impulse_total_Ns", "max", "N s"),
 }
-_CONTROLLER_COLORS = {"proposed": "tab:green", "paper": "tab:blue", "admittance-low": "tab:orange",
-                      "admittance-high": "tab:red", "impedance": "tab:purple"}
+_CONTROLLER_COLORS = {
+    "proposed": "tab:green",
+    "paper": "tab:blue",
+    "admittance-low": "tab:orange",
+    "admittance-high": "tab:red",
+    "impedance": "tab:purple",
+}
 
 
 def _values(row: dict, key: str) -> list[float]:
@@ -74,12 +79,22 @@ def summarize(rows: list[dict]) -> dict:
                 for v in _values(r, key):
                     if best is None or (v > best[0] if how == "max" else v < best[0]):
                         best = (v, r)
-            worst[c][name] = None if best is None else {
-                "value": best[0], "unit": unit, "scenario": best[1]["scenario"], "seed": best[1]["seed"],
-                "family": best[1]["family"], "level": best[1]["level"]}
+            worst[c][name] = (
+                None
+                if best is None
+                else {
+                    "value": best[0],
+                    "unit": unit,
+                    "scenario": best[1]["scenario"],
+                    "seed": best[1]["seed"],
+                    "family": best[1]["family"],
+                    "level": best[1]["level"],
+                }
+            )
         statuses = [s for r in mine for s in (r["metrics"].get("detection_status") or [])]
         worst[c]["already_compliant_guidances"] = statuses.count("already compliant")
         worst[c]["missed_guidances"] = statuses.count("missed")
+
     def rate(cell):
         return None if not cell["runs"] else round(cell["passed"] / cell["runs"], 4)
 
@@ -87,18 +102,42 @@ def summarize(rows: list[dict]) -> dict:
         "controllers": controllers,
         "runs": len(rows),
         "passed": sum(bool(r.get("passed")) for r in rows),
-        "per_controller": {c: {"runs": sum(r["controller"] == c for r in rows),
-                               "passed": sum(bool(r.get("passed")) for r in rows if r["controller"] == c)}
-                           for c in controllers},
-        "per_level": [{"family": f, "level": lv, **{c: {**levels[(f, lv)][c], "pass_rate": rate(levels[(f, lv)][c])}
-                                                   for c in controllers if levels[(f, lv)][c]["runs"]}}
-                      for (f, lv) in sorted(levels)],
-        "per_family": [{"family": f, **{c: {**families[f][c], "pass_rate": rate(families[f][c])}
-                                        for c in controllers if families[f][c]["runs"]}}
-                       for f in sorted(families)],
+        "per_controller": {
+            c: {
+                "runs": sum(r["controller"] == c for r in rows),
+                "passed": sum(bool(r.get("passed")) for r in rows if r["controller"] == c),
+            }
+            for c in controllers
+        },
+        "per_level": [
+            {
+                "family": f,
+                "level": lv,
+                **{
+                    c: {**levels[(f, lv)][c], "pass_rate": rate(levels[(f, lv)][c])}
+                    for c in controllers
+                    if levels[(f, lv)][c]["runs"]
+                },
+            }
+            for (f, lv) in sorted(levels)
+        ],
+        "per_family": [
+            {
+                "family": f,
+                **{
+                    c: {**families[f][c], "pass_rate": rate(families[f][c])}
+                    for c in controllers
+                    if families[f][c]["runs"]
+                },
+            }
+            for f in sorted(families)
+        ],
         "worst": worst,
-        "errors": [{"scenario": r["scenario"], "seed": r["seed"], "controller": r["controller"],
-                    "error": r["error"]} for r in rows if r.get("error")],
+        "errors": [
+            {"scenario": r["scenario"], "seed": r["seed"], "controller": r["controller"], "error": r["error"]}
+            for r in rows
+            if r.get("error")
+        ],
         "wall_s_total": round(sum(float(r.get("wall_s") or 0) for r in rows), 2),
     }
 
@@ -120,16 +159,32 @@ def _fmt_worst(w: dict | None) -> str:
 def to_markdown(summary: dict, title: str = "Campaign") -> str:
     """The summary as markdown tables: pass counts per family and level, worst cases, errors."""
     cs = summary["controllers"]
-    lines = [f"# {title}", "",
-             f"{summary['passed']} of {summary['runs']} runs met every behaviour target "
-             f"(sum of run wall times {summary['wall_s_total']:.0f} s).", "",
-             "## Pass rate per family", "",
-             "| family | " + " | ".join(cs) + " |", "|---|" + "---|" * len(cs)]
+    lines = [
+        f"# {title}",
+        "",
+        f"{summary['passed']} of {summary['runs']} runs met every behaviour target "
+        f"(sum of run wall times {summary['wall_s_total']:.0f} s).",
+        "",
+        "## Pass rate per family",
+        "",
+        "| family | " + " | ".join(cs) + " |",
+        "|---|" + "---|" * len(cs),
+    ]
     for row in summary["per_family"]:
-        lines.append(f"| {row['family']} | " + " | ".join(
-            (f"{100 * row[c]['pass_rate']:.0f} % ({_cell(row[c])})" if c in row else "") for c in cs) + " |")
-    lines += ["", "## Runs that met every target, per family and level", "",
-              "| family | level | " + " | ".join(cs) + " |", "|---|---|" + "---|" * len(cs)]
+        lines.append(
+            f"| {row['family']} | "
+            + " | ".join(
+                (f"{100 * row[c]['pass_rate']:.0f} % ({_cell(row[c])})" if c in row else "") for c in cs
+            )
+            + " |"
+        )
+    lines += [
+        "",
+        "## Runs that met every target, per family and level",
+        "",
+        "| family | level | " + " | ".join(cs) + " |",
+        "|---|---|" + "---|" * len(cs),
+    ]
     for row in summary["per_level"]:
         cells = []
         for c in cs:
@@ -140,16 +195,26 @@ def to_markdown(summary: dict, title: str = "Campaign") -> str:
             why = ", ".join(f"{k} {n}" for k, n in sorted(cell["failed_targets"].items()))
             cells.append(_cell(cell) + (f" ({why})" if why else ""))
         lines.append(f"| {row['family']} | {row['level']} | " + " | ".join(cells) + " |")
-    lines += ["", "## Worst case of each metric", "", "| metric | " + " | ".join(cs) + " |",
-              "|---|" + "---|" * len(cs)]
+    lines += [
+        "",
+        "## Worst case of each metric",
+        "",
+        "| metric | " + " | ".join(cs) + " |",
+        "|---|" + "---|" * len(cs),
+    ]
     for name in WORST:
-        lines.append(f"| {name} | " + " | ".join(_fmt_worst(summary["worst"][c].get(name)) for c in cs) + " |")
+        lines.append(
+            f"| {name} | " + " | ".join(_fmt_worst(summary["worst"][c].get(name)) for c in cs) + " |"
+        )
     for name in ("already_compliant_guidances", "missed_guidances"):
-        lines.append(f"| {name.replace('_', ' ')} | " + " | ".join(str(summary["worst"][c][name]) for c in cs)
-                     + " |")
+        lines.append(
+            f"| {name.replace('_', ' ')} | " + " | ".join(str(summary["worst"][c][name]) for c in cs) + " |"
+        )
     if summary["errors"]:
         lines += ["", "## Runs that crashed", ""]
-        lines += [f"* {e['scenario']} seed {e['seed']} {e['controller']}: {e['error']}" for e in summary["errors"]]
+        lines += [
+            f"* {e['scenario']} seed {e['seed']} {e['controller']}: {e['error']}" for e in summary["errors"]
+        ]
     return "\n".join(lines) + "\n"
 
 
@@ -173,10 +238,17 @@ def plot_campaign(rows: list[dict], path: str | Path, dpi: int = 110) -> Path:
     width = 0.8 / max(1, len(cs))
     x = np.arange(len(fams))
     for i, c in enumerate(cs):
-        rates = [100 * (row[c]["pass_rate"] if c in row and row[c]["pass_rate"] is not None else np.nan)
-                 for row in summary["per_family"]]
-        ax_p.bar(x + (i - (len(cs) - 1) / 2) * width, rates, width, label=c,
-                 color=_CONTROLLER_COLORS.get(c, task_color(c, i)))
+        rates = [
+            100 * (row[c]["pass_rate"] if c in row and row[c]["pass_rate"] is not None else np.nan)
+            for row in summary["per_family"]
+        ]
+        ax_p.bar(
+            x + (i - (len(cs) - 1) / 2) * width,
+            rates,
+            width,
+            label=c,
+            color=_CONTROLLER_COLORS.get(c, task_color(c, i)),
+        )
     ax_p.set_xticks(x, fams, rotation=35, ha="right", fontsize=8)
     ax_p.set_ylabel("runs meeting every target (%)")
     ax_p.set_ylim(0, 105)
@@ -197,14 +269,23 @@ def plot_campaign(rows: list[dict], path: str | Path, dpi: int = 110) -> Path:
     ax_l.set_ylabel("detection latency (s), first contact to h >= 0.5")
     ax_l.set_title("latency per guidance")
     for i, c in enumerate(cs):
-        pts = [(max(_values(r, "detection_latency_s"), default=np.nan), r["metrics"].get("false_detections"))
-               for r in rows if r["controller"] == c and r.get("metrics")]
+        pts = [
+            (max(_values(r, "detection_latency_s"), default=np.nan), r["metrics"].get("false_detections"))
+            for r in rows
+            if r["controller"] == c and r.get("metrics")
+        ]
         pts = [(a, b) for a, b in pts if b is not None]
         if pts:
             a = np.array(pts, dtype=float)
             jitter = np.random.default_rng(i).uniform(-0.15, 0.15, len(a))
-            ax_s.scatter(a[:, 0], a[:, 1] + jitter, s=14, alpha=0.6, label=c,
-                         color=_CONTROLLER_COLORS.get(c, task_color(c, i)))
+            ax_s.scatter(
+                a[:, 0],
+                a[:, 1] + jitter,
+                s=14,
+                alpha=0.6,
+                label=c,
+                color=_CONTROLLER_COLORS.get(c, task_color(c, i)),
+            )
     ax_s.set_xlabel("worst detection latency of the run (s)")
     ax_s.set_ylabel("false detections in the run")
     ax_s.set_title("false detections vs latency")

@@ -91,14 +91,16 @@ __all__ = [
     "HOLD_TASKS",
 ]
 
-DETECTED = 0.5           # h counted as a detection
-RELEASE_MARGIN = 0.5     # s beyond let-go + T_d in which a detection still counts as the person's
-TIME_TOLERANCE = 0.25    # s: time shift allowed when comparing with the reference run
+DETECTED = 0.5  # h counted as a detection
+RELEASE_MARGIN = 0.5  # s beyond let-go + T_d in which a detection still counts as the person's
+TIME_TOLERANCE = 0.25  # s: time shift allowed when comparing with the reference run
 REAL_TIME_TARGET = 10.0  # the real-time factor the simulated session must reach
-AT_REST = 0.005          # m/s: below this the robot is at rest
+AT_REST = 0.005  # m/s: below this the robot is at rest
 HOLD_TASKS = ("null", "hold")
-RTF_METHOD = ("simulated time / wall time of the control loop (physics, F/T, controller, person, "
-              "recording; time.perf_counter); rendering excluded")
+RTF_METHOD = (
+    "simulated time / wall time of the control loop (physics, F/T, controller, person, "
+    "recording; time.perf_counter); rendering excluded"
+)
 
 
 def _r(v, nd: int = 4):
@@ -120,6 +122,7 @@ def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
 # ------------------------------------------------------------------------------------------
 # typed results
 # ------------------------------------------------------------------------------------------
+
 
 @dataclass(frozen=True)
 class FalseDetection:
@@ -298,23 +301,37 @@ class SessionMetrics:
     def to_dict(self) -> dict:
         """JSON-ready metrics (the content of ``metrics.json``)."""
         return {
-            "scenario": self.scenario, "family": self.family, "level": self.level, "seed": self.seed,
-            "controller": self.controller, "passed": self.passed, "failed_targets": self.failed_targets,
+            "scenario": self.scenario,
+            "family": self.family,
+            "level": self.level,
+            "seed": self.seed,
+            "controller": self.controller,
+            "passed": self.passed,
+            "failed_targets": self.failed_targets,
             "false_detections": self.false_detections,
             "false_detection_list": [f.to_dict() for f in self.false_detection_list],
             "max_deviation_m": self.max_deviation_m,
             "max_deviation_same_time_m": self.max_deviation_same_time_m,
             "max_deviation_at_s": self.max_deviation_at_s,
-            "detection_latency_s": self.detection_latency_s, "detection_status": self.detection_status,
-            "goal_error_m": self.goal_error_m, "wrong_switches": self.wrong_switches,
-            "initial_task": self.initial_task, "switches": [s.to_dict() for s in self.switches],
-            "recognized": self.recognized, "recognition_time_s": self.recognition_time_s,
-            "recognized_at_release": self.recognized_at_release, "final_error_m": self.final_error_m,
-            "human_work_J": self.human_work_J, "human_impulse_Ns": self.human_impulse_Ns,
-            "human_work_total_J": self.human_work_total_J, "human_impulse_total_Ns": self.human_impulse_total_Ns,
+            "detection_latency_s": self.detection_latency_s,
+            "detection_status": self.detection_status,
+            "goal_error_m": self.goal_error_m,
+            "wrong_switches": self.wrong_switches,
+            "initial_task": self.initial_task,
+            "switches": [s.to_dict() for s in self.switches],
+            "recognized": self.recognized,
+            "recognition_time_s": self.recognition_time_s,
+            "recognized_at_release": self.recognized_at_release,
+            "final_error_m": self.final_error_m,
+            "human_work_J": self.human_work_J,
+            "human_impulse_Ns": self.human_impulse_Ns,
+            "human_work_total_J": self.human_work_total_J,
+            "human_impulse_total_Ns": self.human_impulse_total_Ns,
             "tracking_error_rms_mps": self.tracking_error_rms_mps,
-            "real_time_factor": self.real_time_factor, "real_time_factor_method": RTF_METHOD,
-            "real_time_factor_cpu": self.real_time_factor_cpu, "simulated_s": self.simulated_s,
+            "real_time_factor": self.real_time_factor,
+            "real_time_factor_method": RTF_METHOD,
+            "real_time_factor_cpu": self.real_time_factor_cpu,
+            "simulated_s": self.simulated_s,
             "loop_wall_s": self.loop_wall_s,
             "guidance_phases": [g.to_dict() for g in self.guidance_phases],
             "autonomous_phases": [a.to_dict() for a in self.autonomous_phases],
@@ -327,6 +344,7 @@ class SessionMetrics:
 # the pure functions
 # ------------------------------------------------------------------------------------------
 
+
 def contact_mask(person: np.ndarray, person_state: np.ndarray) -> np.ndarray:
     """True on the ticks a person touches the tool (engaging, pushing or releasing)."""
     return (np.asarray(person) >= 0) & np.isin(person_state, (ENGAGING, PUSHING, RELEASING))
@@ -337,16 +355,19 @@ def detection_episodes(h: np.ndarray, level: float = DETECTED) -> list[tuple[int
     return _runs(np.nan_to_num(h, nan=-1.0) >= level)
 
 
-def explained_mask(t: np.ndarray, h: np.ndarray, touch: np.ndarray, detector: dict,
-                   margin: float = RELEASE_MARGIN) -> np.ndarray:
+def explained_mask(
+    t: np.ndarray, h: np.ndarray, touch: np.ndarray, detector: dict, margin: float = RELEASE_MARGIN
+) -> np.ndarray:
     """Ticks on which a detection is explained by a person: contact, and after each let-go the
     tank's predicted release time (from the h at the let-go) plus ``margin``."""
     out = touch.copy()
     T = len(t)
     for _, b in _runs(touch):
         h_go = float(np.clip(h[b - 1], 0.0, 1.0))
-        tail = predicted_release_time(detector["tank_size"], detector["trigger"], detector["dissipation"],
-                                      h_go) + margin
+        tail = (
+            predicted_release_time(detector["tank_size"], detector["trigger"], detector["dissipation"], h_go)
+            + margin
+        )
         stop = T if not math.isfinite(tail) else int(np.searchsorted(t, t[b - 1] + tail, side="right"))
         out[b:stop] = True
     return out
@@ -362,13 +383,21 @@ def false_detections(t: np.ndarray, h: np.ndarray, touch: np.ndarray, detector: 
         bad = ~ok[a:b] if with_contact else np.ones(b - a, dtype=bool)
         if bad.any():
             first = a + int(np.argmax(bad))
-            out.append(FalseDetection(_r(float(t[first]), 3), _r(float(bad.sum()) * dt, 3),
-                                      _r(float(np.max(h[a:b])), 4), _r(float(t[a]), 3), with_contact))
+            out.append(
+                FalseDetection(
+                    _r(float(t[first]), 3),
+                    _r(float(bad.sum()) * dt, 3),
+                    _r(float(np.max(h[a:b])), 4),
+                    _r(float(t[a]), 3),
+                    with_contact,
+                )
+            )
     return out
 
 
-def max_deviation(x: np.ndarray, x_ref: np.ndarray, free: np.ndarray, shift: int
-                  ) -> tuple[float | None, float | None, int | None]:
+def max_deviation(
+    x: np.ndarray, x_ref: np.ndarray, free: np.ndarray, shift: int
+) -> tuple[float | None, float | None, int | None]:
     """``(time-tolerant, same-time, tick of the max)`` deviation of ``x`` from ``x_ref`` over the
     ``free`` ticks, allowing the reference to be up to ``shift`` ticks early or late."""
     if not np.any(free):
@@ -377,7 +406,7 @@ def max_deviation(x: np.ndarray, x_ref: np.ndarray, free: np.ndarray, shift: int
     best = np.full(T, np.inf)
     for s in range(-shift, shift + 1):
         lo, hi = max(0, -s), min(T, T - s)
-        d = np.linalg.norm(x[lo:hi] - x_ref[lo + s:hi + s], axis=1)
+        d = np.linalg.norm(x[lo:hi] - x_ref[lo + s : hi + s], axis=1)
         best[lo:hi] = np.minimum(best[lo:hi], d)
     same = np.linalg.norm(x - x_ref, axis=1)
     k = int(np.argmax(np.where(free, best, -1.0)))
@@ -398,8 +427,9 @@ def _is_wrong(to_task: str, goal_task: str | None) -> bool:
     return to_task != goal_task
 
 
-def guidance_metrics(res, p: dict, next_contact: float, switches: list[Switch], winner: np.ndarray
-                     ) -> GuidanceMetrics:
+def guidance_metrics(
+    res, p: dict, next_contact: float, switches: list[Switch], winner: np.ndarray
+) -> GuidanceMetrics:
     """:class:`GuidanceMetrics` of guidance phase ``p`` (the next guidance's contact at ``next_contact``)."""
     t, dt, v, x = res.t, res.dt, res.x_dot, res.x
     names = list(res.task_names)
@@ -423,14 +453,22 @@ def guidance_metrics(res, p: dict, next_contact: float, switches: list[Switch], 
     goal = np.asarray(p["goal"], dtype=float)
     sel = (t >= c) & (t < e)
     F = res.force_human[sel]
-    vm = 0.5 * (v[sel] + v[np.minimum(np.flatnonzero(sel) + 1, len(t) - 1)])    # mean over each tick
+    vm = 0.5 * (v[sel] + v[np.minimum(np.flatnonzero(sel) + 1, len(t) - 1)])  # mean over each tick
     fn = np.linalg.norm(F, axis=1)
     ke = min(int(np.searchsorted(t, e)), len(t) - 1)
     return GuidanceMetrics(
-        name=p["name"], goal_task=goal_task, goal=[float(a) for a in goal], profile=p.get("profile", "nominal"),
-        start_s=_r(c, 3), end_s=_r(e, 3), duration_s=_r(e - c, 3), detection_status=status,
-        detection_latency_s=_r(latency, 3), recognition_time_s=_r(rec, 3),
-        recognized_at_release=names[int(winner[ke])], wrong_switches=len(wrong),
+        name=p["name"],
+        goal_task=goal_task,
+        goal=[float(a) for a in goal],
+        profile=p.get("profile", "nominal"),
+        start_s=_r(c, 3),
+        end_s=_r(e, 3),
+        duration_s=_r(e - c, 3),
+        detection_status=status,
+        detection_latency_s=_r(latency, 3),
+        recognition_time_s=_r(rec, 3),
+        recognized_at_release=names[int(winner[ke])],
+        wrong_switches=len(wrong),
         wrong_switch_tasks=[s.to_task for s in wrong],
         goal_error_m=_r(float(np.linalg.norm(x[k_rest] - goal)), 6),
         rest_speed_mps=_r(float(np.linalg.norm(v[k_rest])), 5),
@@ -438,8 +476,10 @@ def guidance_metrics(res, p: dict, next_contact: float, switches: list[Switch], 
         human_impulse_Ns=_r(float(np.sum(fn) * dt), 3),
         human_peak_force_N=_r(float(np.max(fn, initial=0.0)), 2),
         contact_time_s=_r(float(np.sum(fn > 0) * dt), 3),
-        engagements=p.get("engagements"), person_succeeded=p.get("person_succeeded"),
-        events=p.get("events", []))
+        engagements=p.get("engagements"),
+        person_succeeded=p.get("person_succeeded"),
+        events=p.get("events", []),
+    )
 
 
 def autonomous_metrics(res, p: dict, winner: np.ndarray) -> tuple[AutonomousMetrics, np.ndarray]:
@@ -452,9 +492,14 @@ def autonomous_metrics(res, p: dict, winner: np.ndarray) -> tuple[AutonomousMetr
     task = p.get("task")
     err = None if task is None else _r(float(np.linalg.norm(x[ke] - res.attractors[task])), 9)
     return AutonomousMetrics(
-        name=p["name"], task=task, start_s=_r(p["start"], 3), end_s=_r(p["end"], 3), final_error_m=err,
+        name=p["name"],
+        task=task,
+        start_s=_r(p["start"], 3),
+        end_s=_r(p["end"], 3),
+        final_error_m=err,
         active_task_at_end=names[int(winner[ke])],
-        tracking_error_rms_mps=_r(float(np.sqrt(np.mean(te ** 2))) if te.size else None, 5)), te
+        tracking_error_rms_mps=_r(float(np.sqrt(np.mean(te**2))) if te.size else None, 5),
+    ), te
 
 
 def _check(value, op: str, bound, note: str = "") -> TargetCheck:
@@ -465,8 +510,11 @@ def _check(value, op: str, bound, note: str = "") -> TargetCheck:
         return TargetCheck(value, f"{op} {bound}", None, "nothing to check")
     if any(a is None for a in vals):
         return TargetCheck(value, f"{op} {bound}", False, note or "not measured")
-    ok = all(a <= bound for a in vals) if op == "<=" else (
-        all(a >= bound for a in vals) if op == ">=" else all(a == bound for a in vals))
+    ok = (
+        all(a <= bound for a in vals)
+        if op == "<="
+        else (all(a >= bound for a in vals) if op == ">=" else all(a == bound for a in vals))
+    )
     return TargetCheck(value, f"{op} {bound}", ok)
 
 
@@ -477,9 +525,11 @@ def check_targets(m: SessionMetrics, expect: Expectations) -> dict[str, TargetCh
         out["false_detections"] = TargetCheck(None, "n/a", None, "no detector")
     else:
         out["false_detections"] = _check(m.false_detections, "<=", expect.false_detections)
-    out["max_deviation_m"] = (_check(m.max_deviation_m, "<=", expect.max_deviation_m)
-                              if m.max_deviation_m is not None or expect.max_deviation_m is None
-                              else TargetCheck(None, f"<= {expect.max_deviation_m}", None, "no reference run"))
+    out["max_deviation_m"] = (
+        _check(m.max_deviation_m, "<=", expect.max_deviation_m)
+        if m.max_deviation_m is not None or expect.max_deviation_m is None
+        else TargetCheck(None, f"<= {expect.max_deviation_m}", None, "no reference run")
+    )
     statuses = m.detection_status
     if statuses and all(s == "n/a" for s in statuses):
         out["detection_latency_s"] = TargetCheck(None, "n/a", None, "no detector")
@@ -490,7 +540,9 @@ def check_targets(m: SessionMetrics, expect: Expectations) -> dict[str, TargetCh
     out["wrong_switches"] = _check(m.wrong_switches, "<=", expect.wrong_switches)
     out["final_error_m"] = _check(m.final_error_m, "<=", expect.final_error_m)
     if expect.tasks is not None:
-        out["recognized"] = TargetCheck(m.recognized, f"== {list(expect.tasks)}", m.recognized == list(expect.tasks))
+        out["recognized"] = TargetCheck(
+            m.recognized, f"== {list(expect.tasks)}", m.recognized == list(expect.tasks)
+        )
     out["real_time_factor"] = _check(m.real_time_factor, ">=", REAL_TIME_TARGET)
     return out
 
@@ -508,7 +560,7 @@ def compute_metrics(res) -> SessionMetrics:
         dev, same, k = max_deviation(res.x, ref.x, free, int(round(TIME_TOLERANCE / dt)))
         at = None if k is None else _r(float(t[k]), 3)
     elif not (res.trial.disturbances or res.trial.has_faults):
-        dev = same = 0.0                      # the run is its own reference
+        dev = same = 0.0  # the run is its own reference
         at = None
     else:
         dev = same = at = None
@@ -522,19 +574,31 @@ def compute_metrics(res) -> SessionMetrics:
         if p["kind"] == "autonomous":
             a, te = autonomous_metrics(res, p, winner)
             am.append(a)
-            sq += float(np.sum(te ** 2))
+            sq += float(np.sum(te**2))
             n_sq += te.size
     timing = res.timing
     loop, cpu, sim = (timing.get(k, math.nan) for k in ("loop_s", "loop_cpu_s", "simulated_s"))
     sc = res.scenario
     m = SessionMetrics(
-        scenario=sc.name, family=sc.family, level=sc.level, seed=res.seed, controller=res.controller,
-        false_detections=len(false) if has_h else None, false_detection_list=false,
-        max_deviation_m=_r(dev, 9), max_deviation_same_time_m=_r(same, 9), max_deviation_at_s=at,
-        initial_task=initial, switches=switches, guidance_phases=gm, autonomous_phases=am,
+        scenario=sc.name,
+        family=sc.family,
+        level=sc.level,
+        seed=res.seed,
+        controller=res.controller,
+        false_detections=len(false) if has_h else None,
+        false_detection_list=false,
+        max_deviation_m=_r(dev, 9),
+        max_deviation_same_time_m=_r(same, 9),
+        max_deviation_at_s=at,
+        initial_task=initial,
+        switches=switches,
+        guidance_phases=gm,
+        autonomous_phases=am,
         tracking_error_rms_mps=_r(math.sqrt(sq / n_sq) if n_sq else None, 5),
         real_time_factor=_r(sim / loop if loop > 0 else None, 2),
         real_time_factor_cpu=_r(sim / cpu if cpu > 0 else None, 2),
-        simulated_s=_r(timing.get("simulated_s"), 3), loop_wall_s=_r(loop, 3),
-        controller_faults={k: int(v) for k, v in res.faults.items()})
+        simulated_s=_r(timing.get("simulated_s"), 3),
+        loop_wall_s=_r(loop, 3),
+        controller_faults={k: int(v) for k, v in res.faults.items()},
+    )
     return SessionMetrics(**{**m.__dict__, "targets": check_targets(m, sc.expect)})

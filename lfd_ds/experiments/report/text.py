@@ -35,8 +35,12 @@ def target_line(key: str, e) -> str:
         target = f"{parts[0]} {1000 * float(parts[1]):g} mm" if len(parts) == 2 else e.target
     else:
         if isinstance(val, list):
-            shown = ", ".join("n/a" if v is None else (f"{v:.3f}" if isinstance(v, float) else str(v))
-                              for v in val) or "none"
+            shown = (
+                ", ".join(
+                    "n/a" if v is None else (f"{v:.3f}" if isinstance(v, float) else str(v)) for v in val
+                )
+                or "none"
+            )
         else:
             shown = "n/a" if val is None else str(val)
         target = e.target
@@ -54,13 +58,21 @@ def session_lines(res) -> list[str]:
         if p["kind"] == "guidance":
             g = m.guidance_phases[gi]
             gi += 1
-            det = (f"detected in {_s(g.detection_latency_s)}" if g.detection_status == "detected"
-                   else g.detection_status)
-            rec = (f", {g.goal_task} recognised in {_s(g.recognition_time_s)}" if g.goal_task is not None
-                   else ", goal is no task")
+            det = (
+                f"detected in {_s(g.detection_latency_s)}"
+                if g.detection_status == "detected"
+                else g.detection_status
+            )
+            rec = (
+                f", {g.goal_task} recognised in {_s(g.recognition_time_s)}"
+                if g.goal_task is not None
+                else ", goal is no task"
+            )
             wrong = f"; wrong switches to {', '.join(g.wrong_switch_tasks)}" if g.wrong_switches else ""
-            lines.append(f"{head}: {det}{rec}{wrong}; goal error {_mm(g.goal_error_m)}; person "
-                         f"{g.human_work_J:.2f} J, {g.human_impulse_Ns:.1f} N s, {g.engagements} engagement(s)")
+            lines.append(
+                f"{head}: {det}{rec}{wrong}; goal error {_mm(g.goal_error_m)}; person "
+                f"{g.human_work_J:.2f} J, {g.human_impulse_Ns:.1f} N s, {g.engagements} engagement(s)"
+            )
         else:
             a = m.autonomous_phases[ai]
             ai += 1
@@ -68,9 +80,16 @@ def session_lines(res) -> list[str]:
             lines.append(f"{head}: {err} (active: {a.active_task_at_end})")
     lines.append(f"recognized (task switches in order): {' -> '.join(m.recognized) or 'none'}")
     if m.false_detection_list:
-        lines.append("false detections: " + ", ".join(
-            f"{f.start_s:.2f} s for {f.duration_s:.2f} s (h up to {f.max_h:.2f})" for f in m.false_detection_list))
+        lines.append(
+            "false detections: "
+            + ", ".join(
+                f"{f.start_s:.2f} s for {f.duration_s:.2f} s (h up to {f.max_h:.2f})"
+                for f in m.false_detection_list
+            )
+        )
     lines.append("targets:")
     lines += [target_line(k, e) for k, e in m.targets.items()]
-    lines.append(f"result: {'all behaviour targets met' if m.passed else 'MISSED ' + ', '.join(m.failed_targets)}")
+    lines.append(
+        f"result: {'all behaviour targets met' if m.passed else 'MISSED ' + ', '.join(m.failed_targets)}"
+    )
     return lines

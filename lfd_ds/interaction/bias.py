@@ -1,0 +1,192 @@
+"""Sensor-offset handling: zeroing at start-up and a slow online estimate of the F/T offset.
+
+The energy tank cannot tell a steady force from guidance: any persistent force above
+``sqrt(P_d D)`` fills it (about 2.2 N for the session's detector, Khoramshahi & Billard 2020,
+App. A.1), and an uncompensated tool of 0.2-0.5 kg or a poor zeroing leaves 2-5 N on the sensor.
+The paper's answer is to zero the sensor; :class:`BiasEstimator` does that and keeps doing it:
+
+1. **Zeroing at start-up.** For ``startup_time`` (0.3 s) after a reset the robot is held still
+   (the controller commands zero velocity) and the samples are averaged; the mean is the first
+   estimate. Nobody may touch the tool then (a real cell asks for it; the UR backend zeroes
+   before it enables guidance).
+2. **Online estimate.** Afterwards the estimate ``b`` follows slow changes (temperature drift,
+   cable tension): every tick, when no guidance is detected (``h < h_quiet``) and the residual
+   force, low-passed over ``filter_time``, is small (``|F - b| < quiet``), ``b`` moves toward it
+   by at most ``rate dt`` per axis. A real push is detected within about 0.5 s and freezes the
+   estimate; before that it can move ``b`` by at most ``0.5 s x rate`` = 0.25 N.
+3. **Clamp.** ``|b_i| <= max_bias`` per axis (10 N): beyond that the offset is no offset (a
+   broken sensor, a tool that should be declared as payload) and the estimate stops there.
+
+What it handles (default parameters): a constant offset of up to 10 N per axis present at the
+start, and an offset drifting at up to ``rate`` = 0.5 N/s (the default suite checks 0.1 N/s). A
+sudden offset jump later than the start-up of more than ``quiet`` (3 N) is not learned: it looks
+like a push, the detector takes it for one, and only a re-zeroing at rest removes it.
+
+**A person leaning on the tool** does not become bias: a lean above the detection threshold is
+detected as guidance within about a second and freezes the estimate for as long as it lasts (the
+robot follows the lean as a passive follower, stopping at the workspace limits); after the let-go
+the estimate resumes from where it was. A lean below the threshold (under about 2.2 N) cannot be
+told from an offset; it is absorbed at ``rate`` and, after the let-go, leaves a residual below the
+threshold, which is learned away again at ``rate``. Neither can fill the tank.
+
+Why the stability argument still holds: the estimate changes only the force fed to the detector
+and the admittance (``F_e - b`` instead of ``F_e``); the detector's tank (eqs. 4-8) keeps
+``0 <= h <= 1`` for any input force, and the admittance law is unchanged. With a correct estimate
+the input is the true external force; with an error it is the true force plus a bounded
+(``<= max_bias``), slowly varying term, which the tank rejects like any force below
+``sqrt(P_d D)`` when it is small.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+from lfd_ds.errors import ConfigError
+
+__all__ = ["BiasEstimator", "bias_update"]
+
+
+def bias_update(
+    bias: list[float],
+    residual_lp: list[float],
+    h: float,
+    dt: float,
+    *,
+    rate: float,
+    quiet: float,
+    h_quiet: float,
+    max_bias: float,
+) -> list[float]:
+    """One online step of the offset estimate (pure; see the module docstring).
+
+    Parameters
+    ----------
+    bias : list of float
+        Current estimate (N).
+    residual_lp : list of float
+        Low-passed ``F - bias`` (N).
+    h : float
+        The detector's interaction ratio of the previous tick.
+    dt : float
+    rate, quiet, h_quiet, max_bias : float
+
+    Returns
+    -------
+    list of float
+        The new estimate.
+    """
+    if h >= h_quiet:
+        return bias
+    s = 0.0
+    for r in residual_lp:
+        s += r * r
+    if s >= quiet * quiet:
+        return bias
+    step = rate * dt
+    out = []
+    for b, r in zip(bias, residual_lp, strict=True):
+        d = r if -step <= r <= step else (step if r > 0 else -step)
+        nb = b + d
+        out.append(max_bias if nb > max_bias else (-max_bias if nb < -max_bias else nb))
+    return out
+
+
+class BiasEstimator:
+    """Zeroing at start-up and an online offset estimate (module docstring).
+
+    Parameters
+    ----------
+    dim : int
+    dt : float
+        Sample period (s).
+    startup_time : float
+        Zeroing window after a reset (s).
+    rate : float
+        Largest change of the estimate (N/s per axis).
+    quiet : float
+        The estimate learns only while the low-passed residual is below this (N).
+    h_quiet : float
+        ... and while h is below this.
+    max_bias : float
+        Clamp of the estimate per axis (N).
+    filter_time : float
+        Time constant of the residual's low-pass (s).
+
+    Attributes
+    ----------
+    bias : list of float
+        The current estimate (N).
+    zeroing : bool
+        True during the start-up window.
+    """
+
+    def __init__(
+        self,
+        dim: int,
+        dt: float,
+        *,
+        startup_time: float = 0.3,
+        rate: float = 0.5,
+        quiet: float = 3.0,
+        h_quiet: float = 0.05,
+        max_bias: float = 10.0,
+        filter_time: float = 0.2,
+    ):
+        for name, v in (
+            ("dt", dt),
+            ("rate", rate),
+            ("quiet", quiet),
+            ("max_bias", max_bias),
+            ("filter_time", filter_time),
+        ):
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise ConfigError(f"BiasEstimator.{name}: expected a positive number, found {v!r}")
+        if not (math.isfinite(startup_time) and startup_time >= 0):
+            raise ConfigError(f"BiasEstimator.startup_time: expected a time >= 0 (s), found {startup_time!r}")
+        if not 0.0 < h_quiet <= 1.0:
+            raise ConfigError(f"BiasEstimator.h_quiet: expected a level in (0, 1], found {h_quiet!r}")
+        self.dim = int(dim)
+        self.dt = float(dt)
+        self.startup_ticks = int(round(startup_time / dt))
+        self.rate = float(rate)
+        self.quiet = float(quiet)
+        self.h_quiet = float(h_quiet)
+        self.max_bias = float(max_bias)
+        self._alpha = -math.expm1(-dt / filter_time)
+        self.reset()
+
+    def reset(self) -> None:
+        self.bias = [0.0] * self.dim
+        self._lp = [0.0] * self.dim
+        self._sum = [0.0] * self.dim
+        self._k = 0
+
+    @property
+    def zeroing(self) -> bool:
+        return self._k < self.startup_ticks
+
+    def step(self, force: Sequence[float], h: float) -> list[float]:
+        """Update with one (filtered, finite) force sample and the previous h; returns ``F - b``."""
+        if self._k < self.startup_ticks:
+            self._k += 1
+            for i, f in enumerate(force):
+                self._sum[i] += f
+            if self._k == self.startup_ticks:
+                m = self.max_bias
+                self.bias = [max(-m, min(m, s / self._k)) for s in self._sum]
+            return [0.0] * self.dim  # nothing to detect while zeroing
+        a = self._alpha
+        res = [f - b for f, b in zip(force, self.bias, strict=True)]
+        self._lp = [lp + a * (r - lp) for lp, r in zip(self._lp, res, strict=True)]
+        self.bias = bias_update(
+            self.bias,
+            self._lp,
+            h,
+            self.dt,
+            rate=self.rate,
+            quiet=self.quiet,
+            h_quiet=self.h_quiet,
+            max_bias=self.max_bias,
+        )
+        return [f - b for f, b in zip(force, self.bias, strict=True)]

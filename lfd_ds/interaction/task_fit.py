@@ -1,0 +1,231 @@
+"""Proactive only when a task explains the guidance; otherwise a passive follower that holds.
+
+With the task adaptation of Khoramshahi & Billard (2019) some task always wins the beliefs, and
+once the robot has a task the authors' null-DS lock-out keeps it from ever becoming a passive
+follower again (:mod:`lfd_ds.interaction.adaptation`). A person who guides the tool to a place
+that is no task, or holds it a few centimetres before an attractor, then sees the robot drive off
+to the attractor of the winner after the let-go. :class:`TaskFitGate` wraps the adaptation and
+adds the missing case:
+
+* **Beliefs move only while someone guides.** The adaptation is updated when the detector says
+  so (``h >= h_guided``); otherwise the beliefs hold, so disturbances and drift cannot switch
+  tasks, and a robot that holds still leaves its hold only on a new guidance.
+* **The rule.** During a guidance the winner task ``w`` *explains* it when, over the last
+  ``window`` seconds (an exponential average, and at least ``evidence`` seconds of samples in
+  which the person pushes with more than ``min_force``), the measured velocity points where the
+  task's field points, ``cos(x_r', f_w(x)) >= cos(fit_angle)`` (25 degrees), and the person does
+  not hold the robot back against the field, ``-F . f_w / |f_w| <= oppose_force`` (2 N).
+* **Proactive follower** (the paper's role) only while the winner explains the guidance: the
+  task velocity is the adaptation's ``sum_i b_i f_i(x)``. **Passive follower** otherwise: the task
+  velocity is zero and the robot follows the admittance alone.
+* **Hold.** A guidance that ends (h falls below ``h_guided``) while no task explains it leaves
+  the robot where the person left it: the beliefs are set to the null DS, ``x_t' = 0``, and only a
+  new guidance moves them again. Holding is the null task.
+
+:attr:`TaskFitGate.beliefs` are the *effective* beliefs, the ones the robot acts on: the null DS
+while the gate is closed, the adaptation's beliefs otherwise (:attr:`internal_beliefs`).
+
+Why stability still holds: the gate only chooses, tick by tick, between the adaptation's convex
+combination of certified stable DS and the null DS; each is a stable field (Appendix A.3), and the
+detector and the admittance law are untouched.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import numpy.typing as npt
+
+from lfd_ds.errors import ConfigError
+from lfd_ds.interaction.adaptation import TaskAdaptation
+
+__all__ = ["TaskFitGate"]
+
+
+class TaskFitGate:
+    """A :class:`~lfd_ds.interaction.adaptation.TaskAdaptation` that is proactive only when a task
+    explains the guidance (see the module docstring).
+
+    Parameters
+    ----------
+    adaptation : TaskAdaptation
+    h_guided : float
+        Level of h above which a person is guiding (beliefs update, the gate measures).
+    fit_angle : float
+        Largest average angle between the measured velocity and the winner's field (degrees).
+    oppose_force : float
+        Largest average force (N) the person may apply against the winner's field.
+    window : float
+        Time constant of the averages (s).
+    evidence : float
+        Least time of pushing samples before a task can explain the guidance (s).
+    min_force : float
+        A sample counts as evidence when the person's force exceeds this (N).
+    min_speed : float
+        ... and the robot moves faster than this (m/s).
+    """
+
+    #: The controller passes h and the force to :meth:`step`.
+    uses_guidance = True
+
+    def __init__(
+        self,
+        adaptation: TaskAdaptation,
+        *,
+        h_guided: float = 0.1,
+        fit_angle: float = 25.0,
+        oppose_force: float = 2.0,
+        window: float = 0.25,
+        evidence: float = 0.2,
+        min_force: float = 1.0,
+        min_speed: float = 0.02,
+    ):
+        if not isinstance(adaptation, TaskAdaptation):
+            raise ConfigError(f"adaptation: expected a TaskAdaptation, found {type(adaptation).__name__}")
+        if not 0.0 < h_guided < 1.0:
+            raise ConfigError(f"h_guided: expected a level in (0, 1), found {h_guided!r}")
+        if not 0.0 < fit_angle < 90.0:
+            raise ConfigError(f"fit_angle: expected an angle in (0, 90) degrees, found {fit_angle!r}")
+        for name, v in (
+            ("oppose_force", oppose_force),
+            ("window", window),
+            ("evidence", evidence),
+            ("min_force", min_force),
+            ("min_speed", min_speed),
+        ):
+            if not (math.isfinite(v) and v >= 0):
+                raise ConfigError(f"{name}: expected a number >= 0, found {v!r}")
+        self.adaptation = adaptation
+        self.h_guided = float(h_guided)
+        self.cos_fit = math.cos(math.radians(fit_angle))
+        self.oppose_force = float(oppose_force)
+        self.window = float(window)
+        self.evidence = float(evidence)
+        self.min_force = float(min_force)
+        self.min_speed = float(min_speed)
+        self.reset()
+
+    # -- state ---------------------------------------------------------------------------------
+    def reset(self, initial=None) -> TaskFitGate:
+        self.adaptation.reset(initial)
+        self._guided = False
+        self._cos = 0.0
+        self._oppose = 0.0
+        self._seen = 0.0
+        self._winner = -1
+        self.explained = True  # not guided: the robot runs its beliefs
+        self.holding = self.adaptation.winner == 0
+        self._out = [0.0] * (self.adaptation.dim or 0)
+        return self
+
+    @property
+    def task_names(self) -> tuple[str, ...]:
+        return self.adaptation.task_names
+
+    @property
+    def dim(self) -> int | None:
+        return self.adaptation.dim
+
+    @property
+    def internal_beliefs(self) -> np.ndarray:
+        """The adaptation's own beliefs."""
+        return self.adaptation.beliefs
+
+    @property
+    def gate_open(self) -> bool:
+        """Whether the robot runs its beliefs (not guided, or guided and explained)."""
+        return (not self._guided) or self.explained
+
+    @property
+    def beliefs(self) -> np.ndarray:
+        """The effective beliefs: the null DS while the gate is closed."""
+        if self.gate_open:
+            return self.adaptation.beliefs
+        b = np.zeros(len(self.adaptation.task_names))
+        b[0] = 1.0
+        return b
+
+    @property
+    def winner(self) -> int:
+        return int(np.argmax(self.beliefs))
+
+    @property
+    def active_task(self) -> str:
+        return self.task_names[self.winner]
+
+    @property
+    def n_faults(self) -> int:
+        return self.adaptation.n_faults
+
+    # -- the step --------------------------------------------------------------------------------
+    def step(
+        self,
+        x: npt.ArrayLike,
+        x_dot_real: npt.ArrayLike,
+        dt: float,
+        *,
+        h: float = 0.0,
+        force: npt.ArrayLike | None = None,
+    ) -> np.ndarray:
+        """The task velocity for one tick (m/s), given h and the (bias-corrected) force of this tick."""
+        guided = h >= self.h_guided
+        if guided and not self._guided:  # a new guidance: fresh evidence
+            self._cos, self._oppose, self._seen = 0.0, 0.0, 0.0
+            self.explained = False
+            self._winner = -1
+        if not guided and self._guided and not self.explained:
+            self.adaptation.reset(0)  # let go, no task explained it: hold
+            self.holding = True
+        self._guided = guided
+        ad = self.adaptation
+        xt = ad.step(x, x_dot_real, dt, update=guided)
+        w = ad.winner
+        if guided:
+            if w != self._winner:  # a new winner must show its fit anew
+                self._cos, self._oppose, self._seen = 0.0, 0.0, 0.0
+                self._winner = w
+            self._measure(ad, w, x_dot_real, force, dt)
+            self.explained = (
+                w != 0
+                and self._seen >= self.evidence
+                and self._cos >= self.cos_fit
+                and self._oppose <= self.oppose_force
+            )
+            if self.explained:
+                self.holding = False
+        if self.gate_open and not self.holding:
+            out = xt
+        else:
+            out = np.zeros_like(np.asarray(xt, dtype=float))
+        self._out = out.tolist()
+        return out
+
+    __call__ = step
+
+    def _measure(self, ad: TaskAdaptation, w: int, x_dot_real, force, dt: float) -> None:
+        if w == 0 or force is None:
+            return
+        F = np.asarray(force, dtype=float)
+        v = np.asarray(x_dot_real, dtype=float)
+        f = ad.task_velocities[w]
+        nf, nF, nv = float(np.linalg.norm(f)), float(np.linalg.norm(F)), float(np.linalg.norm(v))
+        if nf < 1e-6 or nF < self.min_force or nv < self.min_speed or not math.isfinite(nF + nv):
+            return
+        cos = float(v @ f) / (nv * nf)
+        oppose = -float(F @ f) / nf
+        a = -math.expm1(-dt / self.window) if self.window > 0 else 1.0
+        if self._seen == 0.0:
+            self._cos, self._oppose = cos, oppose
+        else:
+            self._cos += a * (cos - self._cos)
+            self._oppose += a * (oppose - self._oppose)
+        self._seen += dt
+
+    @property
+    def desired_velocity(self) -> np.ndarray:
+        return np.array(self._out)
+
+    def __repr__(self) -> str:
+        state = "hold" if self.holding else ("open" if self.gate_open else "closed")
+        return f"TaskFitGate({self.adaptation!r}; {state})"

@@ -1,0 +1,176 @@
+"""The robustness guards, each shown working, and each shown failing when it is switched off."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from lfd_ds.errors import ConfigError
+from lfd_ds.interaction.bias import BiasEstimator
+from lfd_ds.interaction.detector import GuidanceDetector
+from lfd_ds.interaction.limits import CommandLimits, limit_command
+from lfd_ds.interaction.wrench_filter import SpikeFilter, spike_filter_step
+
+DT = 0.008
+
+
+# -- spike filter -------------------------------------------------------------------------------
+
+
+def _hand(T=400):
+    """A hand force: 0.25 s ramp to 15 N through a 50 ms lag, held, released."""
+    t = np.arange(T) * DT
+    env = np.clip(t / 0.25, 0, 1) * (t < 2.0)
+    f = np.zeros(T)
+    a = -math.expm1(-DT / 0.05)
+    for k in range(1, T):
+        f[k] = f[k - 1] + a * (15.0 * env[k] - f[k - 1])
+    return np.stack([f, 0.5 * f, np.zeros(T)], axis=1)
+
+
+def test_a_hand_force_passes_the_spike_filter_without_delay():
+    F = _hand()
+    sf = SpikeFilter(3, DT)
+    out = np.array([sf.step(f) for f in F])
+    np.testing.assert_array_equal(out, F)  # not a single tick late
+    assert sf.counts["held"] == 0
+
+
+def test_a_real_step_is_one_tick_late_and_spikes_are_dropped():
+    sf = SpikeFilter(1, DT)
+    seq = [0.0, 0.0, 40.0, 40.0, 40.0, 200.0, 40.0, 40.0, math.nan, 40.0]
+    out = [sf.step([a])[0] for a in seq]
+    assert out == [0.0, 0.0, 0.0, 40.0, 40.0, 40.0, 40.0, 40.0, 40.0, 40.0]
+    assert sf.counts["confirmed"] == 1 and sf.counts["spike"] == 1 and sf.counts["invalid"] == 1
+
+
+def test_the_sensor_becomes_unusable_after_a_stated_time_of_no_valid_sample():
+    sf = SpikeFilter(3, DT, unusable_after=0.1)
+    for _ in range(12):
+        sf.step([math.nan] * 3)
+    assert not sf.unusable  # 96 ms
+    sf.step([math.nan] * 3)
+    assert sf.unusable and sf.dark_time == pytest.approx(13 * DT)
+    sf.step([0.0, 0.0, 0.0])
+    assert not sf.unusable
+
+
+def test_spikes_keep_the_tank_up_without_the_filter_and_do_not_with_it():
+    """A 15 N push of 2 s, released, then 10 % in-range spikes: without the filter they keep h up
+    (or bring it back) long after the let-go; with it h falls as if there were none."""
+    rng = np.random.default_rng(0)
+    T = 1500
+    F = rng.normal(0, 0.5, (T, 3))
+    F[: int(2.0 / DT), 0] += 15.0
+    clean = F.copy()
+    hits = rng.random(T) < 0.10
+    F[hits, rng.integers(0, 3, hits.sum())] += rng.choice([-1, 1], hits.sum()) * rng.uniform(
+        70, 280, hits.sum()
+    )
+    params = dict(
+        mass=2.0,
+        damping=2.0,
+        tank_size=4.0,
+        trigger=2.0,
+        dissipation=2.5,
+        dt=DT,
+        dim=3,
+        max_acceleration=10.0,
+        max_velocity=2.0,
+        max_force=300.0,
+    )
+
+    def time_up(samples, filt):
+        det, sf = GuidanceDetector(**params), SpikeFilter(3, DT)
+        h = np.array([det.step(np.array(sf.step(f)) if filt else f) for f in samples])
+        return float(np.sum(h[int(2.0 / DT) :] >= 0.5) * DT)
+
+    reference = time_up(clean, False)
+    assert time_up(F, False) > reference + 2.0  # the paper's detector is held up
+    assert time_up(F, True) == pytest.approx(reference, abs=0.1)
+
+
+def test_pure_step_contract():
+    out, acc, pend, status = spike_filter_step([100.0], [0.0], None, 25.0, 300.0)
+    assert (out, acc, pend, status) == ([0.0], [0.0], [100.0], "held")
+    with pytest.raises(ConfigError):
+        SpikeFilter(3, DT, jump=0.0)
+
+
+# -- bias ---------------------------------------------------------------------------------------
+
+
+def _run_bias(F, h=None, **kw):
+    be = BiasEstimator(3, DT, **kw)
+    h = np.zeros(len(F)) if h is None else h
+    out = np.array([be.step(f, hk) for f, hk in zip(F, h, strict=True)])
+    return be, out
+
+
+def test_zeroing_at_start_up_removes_a_constant_offset():
+    F = np.tile([5.0, -3.0, 8.0], (500, 1)) + np.random.default_rng(1).normal(0, 0.5, (500, 3))
+    be, out = _run_bias(F)
+    np.testing.assert_allclose(be.bias, [5.0, -3.0, 8.0], atol=0.2)
+    assert np.all(out[: be.startup_ticks] == 0.0)  # nothing to detect while zeroing
+    assert np.abs(out[be.startup_ticks :].mean(axis=0)).max() < 0.2
+
+
+def test_a_drift_is_followed_at_the_rate_limit_and_a_push_barely_moves_it():
+    t = np.arange(4000) * DT
+    drift = np.stack([0.1 * t, np.zeros_like(t), np.zeros_like(t)], axis=1)
+    be, out = _run_bias(drift)
+    assert abs(out[-1, 0]) < 0.3  # 3.2 N of drift followed
+    # a 15 N push, detected after 0.5 s (h rises), moves the estimate by at most 0.5 s x rate
+    F = np.zeros((1000, 3))
+    F[200:700, 0] = 15.0
+    h = np.zeros(1000)
+    h[262:760] = 0.9
+    be, _ = _run_bias(F, h)
+    assert be.bias[0] <= 0.5 * 0.5 + 1e-9
+
+
+def test_a_person_leaning_for_long_does_not_become_bias():
+    F = np.zeros((4000, 3))
+    F[100:3500, 1] = 8.0  # 27 s of an 8 N lean
+    h = np.zeros(4000)
+    h[160:3800] = 0.98  # detected as guidance
+    be, _ = _run_bias(F, h)
+    assert abs(be.bias[1]) < 0.5 * 0.5  # only what leaked before detection
+    # the same lean with the freeze disabled (h and the residual test ignored) is absorbed
+    off, _ = _run_bias(F[:3500], np.zeros(3500), quiet=100.0)
+    assert off.bias[1] > 7.5
+
+
+def test_the_estimate_is_clamped_and_big_jumps_are_not_learned():
+    F = np.tile([30.0, 0.0, 0.0], (200, 1))
+    be, _ = _run_bias(F)
+    assert be.bias[0] == 10.0  # clamp
+    F = np.zeros((2000, 3))
+    F[500:, 2] = 5.0  # a sudden 5 N offset later on
+    be, _ = _run_bias(F)
+    assert abs(be.bias[2]) < 0.15  # above quiet: looks like a push
+
+
+# -- limits -------------------------------------------------------------------------------------
+
+
+def test_limits_bound_speed_acceleration_and_workspace():
+    lim = CommandLimits(max_speed=0.5, max_acceleration=2.0, workspace=([-1, -1, -1], [1, 1, 1]))
+    v = limit_command([3.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0], lim, DT)
+    assert v == pytest.approx([2.0 * DT, 0.0, 0.0])  # acceleration first bites
+    v = [0.0, 0.0, 0.0]
+    x = np.zeros(3)
+    path = []
+    for _ in range(2000):  # drive at the wall
+        v = limit_command([0.5, 0.0, 0.0], v, x, lim, DT)
+        x = x + np.array(v) * DT
+        path.append((x[0], np.linalg.norm(v)))
+    xs, speeds = zip(*path, strict=True)
+    assert max(speeds) <= 0.5 + 1e-12 and max(xs) <= 1.0 + 1e-9 and xs[-1] > 0.95
+    dv = np.diff([0.0, *speeds])
+    assert np.abs(dv).max() <= 1.5 * 2.0 * DT  # a fraction over a dt, at the face only
+    assert np.abs(dv[np.array(xs) < 0.9]).max() <= 2.0 * DT + 1e-12
+    with pytest.raises(ConfigError):
+        CommandLimits(max_speed=-1.0)
