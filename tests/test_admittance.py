@@ -9,7 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from lfd_ds import Admittance, ConfigError
+from lfd_ds import Admittance, ConfigError, DataError
 from lfd_ds.interaction.admittance import admittance_step, min_compliance
 
 DT = 1e-3
@@ -60,6 +60,10 @@ def test_min_compliance_of_eq15():
     assert adm.ratio == 1.0
     with pytest.raises(ConfigError):
         Admittance(1.0, 10.0, DT, min_compliance=(0.3, 0.1))
+    # the robot's speed is required: the admittance's own velocity is zero at rest, where eq. 15
+    # would then never switch the minimum compliance on
+    with pytest.raises(DataError, match="speed"):
+        adm.step([2.0], h=0.0)
 
 
 def test_direction_gains_of_eq16():
@@ -130,7 +134,7 @@ def test_non_finite_and_overflowing_inputs_stay_finite():
 
 
 @pytest.mark.parametrize("kwargs, message", [
-    (dict(mass=1.0, damping=3000.0, dt=DT), "unstable"),
+    (dict(mass=1.0, damping=3000.0, dt=DT), "flips sign"),
     (dict(mass=1.0, damping=10.0, dt=DT, damping_parallel=-1.0), "damping_parallel"),
     (dict(mass=1.0, damping=10.0, dt=DT, state_gain=3.0), "callable"),
     (dict(mass=[1.0, 1.0], damping=[1.0, 2.0], dt=DT, damping_parallel=1.0), "both"),
@@ -144,10 +148,11 @@ def test_bad_configuration_is_refused(kwargs, message):
 @settings(max_examples=100, deadline=None)
 @given(forces=st.lists(st.lists(st.floats(allow_nan=True, allow_infinity=True), min_size=2, max_size=2),
                        min_size=1, max_size=30),
-       h=st.floats(allow_nan=True, allow_infinity=True))
-def test_output_is_always_finite(forces, h):
+       h=st.floats(allow_nan=True, allow_infinity=True),
+       speed=st.floats(allow_nan=True, allow_infinity=True))
+def test_output_is_always_finite(forces, h, speed):
     adm = Admittance(0.5, 1.0, DT, dim=2, min_compliance=(0.1, 0.2), damping_parallel=1.0,
                      damping_orthogonal=5.0, max_velocity=2.0)
     for f in forces:
-        v = adm.step(f, h=h, task_velocity=np.array(f) if np.all(np.isfinite(f)) else None)
+        v = adm.step(f, h=h, task_velocity=np.array(f) if np.all(np.isfinite(f)) else None, speed=speed)
         assert np.all(np.isfinite(v)) and np.linalg.norm(v) <= 2.0 + 1e-12

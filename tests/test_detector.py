@@ -154,7 +154,7 @@ def test_max_force_marks_out_of_range_samples_as_faults():
 
 
 def test_huge_finite_forces_cannot_break_the_state():
-    det = GuidanceDetector(mass=1e-3, damping=0.0, tank_size=2.0, trigger=1.0, dissipation=2.0, dt=1e-3,
+    det = GuidanceDetector(mass=1e-3, damping=1e-9, tank_size=2.0, trigger=1.0, dissipation=2.0, dt=1e-3,
                            dim=2)
     for f in ([1e308, -1e308], [1e308, 1e308], [-1e308, 1e308], [1e300, 0.0], [0.0, -1e308]):
         h = det.step(f)
@@ -196,7 +196,7 @@ def test_diagonal_mass_and_damping_in_n_dimensions():
     (dict(PAPER, mass=0.0), "mass"),
     (dict(PAPER, damping=-1.0), "damping"),
     (dict(PAPER, dt=0.0), "dt"),
-    (dict(PAPER, damping=3000.0), "unstable"),
+    (dict(PAPER, damping=3000.0), "flips sign"),
     (dict(PAPER, max_fill=0.4), "max_fill"),
     (dict(PAPER, mass=[1.0, 2.0], damping=[1.0, 2.0, 3.0]), "same dimension"),
     (dict(PAPER, mass=[[1.0, 0.5], [0.5, 1.0]]), "non-diagonal"),
@@ -234,14 +234,14 @@ _samples = st.one_of(
 
 @settings(max_examples=150, deadline=None)
 @given(
-    mass=st.floats(0.01, 50.0), ratio=st.floats(0.0, 1.9), tank=st.floats(0.01, 10.0),
+    mass=st.floats(0.01, 50.0), ratio=st.floats(1e-6, 0.99), tank=st.floats(0.01, 10.0),
     trig_frac=st.floats(0.0, 0.95), diss=st.floats(1e-3, 20.0), lag=st.booleans(),
     max_fill=st.floats(0.96, 1.0), dim=st.integers(1, 3),
     forces=st.lists(st.lists(_samples, min_size=3, max_size=3), min_size=1, max_size=60),
 )
 def test_invariants_under_any_input(mass, ratio, tank, trig_frac, diss, lag, max_fill, dim, forces):
     dt = 1e-3
-    damping = ratio * mass / dt  # any damping with a stable Euler step
+    damping = ratio * mass / dt  # any damping with a stable, non-oscillating Euler step
     det = GuidanceDetector(mass, damping, tank, trig_frac * tank, diss, dt, dim=dim, max_fill=max_fill,
                            lag_output_power=lag)
     n_bad = 0
@@ -263,3 +263,17 @@ def test_invariants_under_any_input(mass, ratio, tank, trig_frac, diss, lag, max
 def test_tank_update_never_leaves_its_bounds(E, h, p, q, lag):
     e = _tank.tank_update(E, h, p, q, 2.0, 1e-3, 1.98, lag)
     assert 0.0 <= e <= 1.98
+
+
+def test_numerical_guards_of_the_virtual_admittance():
+    """dt D / M must be < 1 (the Euler step flips sign every step above), and a zero damping needs a
+    velocity limit (else any constant bias integrates into the tank)."""
+    ok = dict(mass=2.0, tank_size=4.0, trigger=2.0, dissipation=2.5, dt=0.008)
+    with pytest.raises(ConfigError, match="flips sign"):
+        GuidanceDetector(damping=1.5 * 2.0 / 0.008, **ok)             # dt D / M = 1.5 (accepted before)
+    GuidanceDetector(damping=0.99 * 2.0 / 0.008, **ok)
+    with pytest.raises(ConfigError, match="zero damping"):
+        GuidanceDetector(damping=0.0, **ok)
+    det = GuidanceDetector(damping=0.0, max_velocity=0.3, **ok)
+    # a 1 N offset: with the limit the input power is at most 0.3 W < P_d, the tank never fills
+    assert det.run(np.full((5000, 1), 1.0)).h.max() == 0.0

@@ -177,3 +177,12 @@ def test_the_eq_12_check_fails_for_the_scaled_composition_of_eq_1(monkeypatch):
     monkeypatch.setattr(fig8, "MotionComplianceController", scaled)
     with pytest.raises(AssertionError):
         _eq12_checks(fig8.run())
+
+
+def test_the_matching_law_of_the_guarded_controller_tells_the_same_story(result):
+    """lfd_ds' velocity-matching belief update (gain 100 s/m^2) also switches f2 -> f1 inside the
+    paper's window, after h rises, and ends on f1."""
+    m = result.numbers["proposed_matching_law"]
+    assert m["switched"] and m["final_beliefs"]["f1"] > 0.999
+    assert 0.45 <= m["switch_time_s"] <= 0.6
+    assert m["switch_time_s"] > result.numbers["proposed"]["h_onset_s"]

@@ -174,3 +174,21 @@ def test_limits_bound_speed_acceleration_and_workspace():
     assert np.abs(dv[np.array(xs) < 0.9]).max() <= 2.0 * DT + 1e-12
     with pytest.raises(ConfigError):
         CommandLimits(max_speed=-1.0)
+
+
+def test_the_inlined_bias_step_equals_the_pure_update():
+    from lfd_ds.interaction.bias import bias_update
+
+    rng = np.random.default_rng(5)
+    be = BiasEstimator(3, DT, startup_time=0.0)
+    bias, lp = [0.0] * 3, [0.0] * 3
+    a = -math.expm1(-DT / 0.2)
+    for k in range(3000):
+        f = list(rng.normal(0, 1.5, 3) + [0.02 * k * DT, 0.0, 1.0])
+        h = 0.0 if k % 700 < 500 else 0.6
+        e = 0.0 if k % 900 < 800 else 0.5
+        out = be.step(f, h, e)
+        lp = [lp[i] + a * (f[i] - bias[i] - lp[i]) for i in range(3)]
+        bias = bias_update(bias, lp, h, DT, rate=0.5, quiet=3.0, h_quiet=0.05, max_bias=10.0, energy=e,
+                           energy_quiet=0.2)
+        np.testing.assert_allclose(out, [f[i] - bias[i] for i in range(3)], rtol=0, atol=1e-12)

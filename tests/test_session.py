@@ -36,7 +36,7 @@ def short_runs(trained):
 def _command_ok(res):
     cmd = res.x_dot_desired
     assert np.all(np.isfinite(cmd))
-    assert np.linalg.norm(cmd, axis=1).max() <= MAX_SPEED + 1e-9
+    assert np.linalg.norm(cmd, axis=1).max() <= min(MAX_SPEED, res.config.max_speed) + 1e-9
 
 
 @pytest.mark.parametrize("seed", SEEDS)
@@ -96,15 +96,17 @@ def test_the_same_seed_gives_the_same_session(trained, short_runs):
     np.testing.assert_array_equal(again.h, short_runs[1].h)
 
 
-def test_controller_under_sensor_faults_stays_finite_and_within_limits(trained):
+@pytest.mark.parametrize("controller, counter", [("paper", "force"), ("proposed", "filter_invalid")])
+def test_controller_under_sensor_faults_stays_finite_and_within_limits(trained, controller, counter):
     faulty = load_scenario("short").replace(sensor={"nan_rate": 0.03, "spike_rate": 0.03,
                                                     "dropout_rate": 0.01,
                                                     "spike_magnitude": 1000.0})
-    res = run_session(faulty, seed=4, models=trained.models, tasks=trained.tasks, reference=False)
+    res = run_session(faulty, seed=4, models=trained.models, tasks=trained.tasks, reference=False,
+                      controller=controller)
     _command_ok(res)
     assert not np.all(np.isfinite(res.force_sensed))             # NaN did reach the controller's input
     assert np.abs(np.nan_to_num(res.force_sensed)).max() > 300.0  # and out-of-range spikes
-    assert res.metrics.controller_faults["force"] > 10
+    assert res.metrics.controller_faults[counter] > 10  # caught by the detector or the filter
     assert np.all(np.isfinite(res.h)) and res.h.min() >= 0.0 and res.h.max() <= 1.0
     before = res.t < res.phases[1]["start"]
     assert res.h[before].max() < 0.1                             # faults alone do not make it compliant
@@ -113,8 +115,11 @@ def test_controller_under_sensor_faults_stays_finite_and_within_limits(trained):
 
 
 def test_without_a_force_reading_the_person_cannot_guide(trained):
+    """The paper's method keeps running its task blind (the proposed one stops:
+    tests/test_session_guards.py), and the person's intent never gets through."""
     blind = load_scenario("short").replace(sensor={"nan_rate": 1.0})
-    res = run_session(blind, seed=0, models=trained.models, tasks=trained.tasks, reference=False)
+    res = run_session(blind, seed=0, models=trained.models, tasks=trained.tasks, reference=False,
+                      controller="paper")
     _command_ok(res)
     assert np.all(res.h == 0.0)
     assert res.metrics.recognized == []                        # the intent never reaches the controller

@@ -33,9 +33,13 @@ def write(tmp_path, text, name="my-task"):
     return path
 
 
-def test_the_three_shipped_tasks_load_and_fit_the_session():
+SESSION_TASKS = {"retreat", "reach-left", "reach-right"}
+SWITCH_TASKS = {"reach-front-low", "reach-far-left", "reach-front-high"}
+
+
+def test_the_shipped_tasks_load_and_fit_the_session():
     tasks = load_tasks()
-    assert set(tasks) == {"retreat", "reach-left", "reach-right"}
+    assert set(tasks) == SESSION_TASKS | SWITCH_TASKS
     att = {n: t.attractor for n, t in tasks.items()}
     for a, b in [("retreat", "reach-left"), ("reach-left", "reach-right"), ("retreat", "reach-right")]:
         assert 0.3 <= np.linalg.norm(att[a] - att[b]) <= 0.5        # far enough apart to tell apart
@@ -45,6 +49,20 @@ def test_the_three_shipped_tasks_load_and_fit_the_session():
     for t in tasks.values():                                         # one shared workspace
         assert np.array_equal(t.workspace_low, tasks["retreat"].workspace_low)
         assert np.array_equal(t.workspace_high, tasks["retreat"].workspace_high)
+        check_reachable(t)
+
+
+def test_the_switch_tasks_are_30_to_60_degrees_from_reach_left_at_the_switch_start():
+    start = np.array([0.05, -0.30, 0.38])
+    tasks = load_tasks()
+    d = tasks["reach-left"].attractor - start
+    angles = {}
+    for name in SWITCH_TASKS:
+        e = tasks[name].attractor - start
+        angles[name] = np.degrees(np.arccos(d @ e / np.linalg.norm(d) / np.linalg.norm(e)))
+        lo, hi = tasks[name].start_region
+        assert np.all(start >= lo) and np.all(start <= hi)           # demonstrations start there
+    assert 28 <= min(angles.values()) and max(angles.values()) <= 62
 
 
 def test_load_by_name_and_by_path_agree(tmp_path):

@@ -5,14 +5,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from lfd_ds import load_demos, load_model, load_task
+from lfd_ds import load_demos, load_model, load_task, load_tasks
 from lfd_ds._io import data_dir
 from lfd_ds.cli import main
 from lfd_ds.commands import train as train_command
 from lfd_ds.experiments.training import TrainResult
 from lfd_ds.robots.ur5 import UR5Sim
 
-TASKS = ["reach-left", "reach-right", "retreat"]
+TASKS = sorted(load_tasks())
 
 
 @pytest.fixture(scope="module")
@@ -41,7 +41,8 @@ def test_train_all_prints_the_total(tmp_path, capsys, monkeypatch):
     monkeypatch.setattr(train_command, "train_task", lambda name, *a, **k: fake[name])
     assert main(["train", "--all", "--out", str(tmp_path), "--no-plot"]) == 0
     lines = capsys.readouterr().out.strip().splitlines()
-    assert len(lines) == 4 and lines[-1].startswith("total training time for 3 tasks: 0.36 s")
+    assert len(lines) == len(TASKS) + 1
+    assert lines[-1].startswith(f"total training time for {len(TASKS)} tasks: {0.12 * len(TASKS):.2f} s")
 
 
 def test_train_errors_are_one_line(tmp_path, capsys):

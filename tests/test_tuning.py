@@ -60,7 +60,9 @@ def test_exact_constant_power_formula_matches_a_detector_with_a_fast_virtual_adm
                                      (3.0, 0.5, 2.0), (2.0, 1.0, 0.0)])
 @pytest.mark.parametrize("level", [0.0, 0.5, 0.9])
 def test_step_detection_time_matches_the_simulation(F, M, D, level):
-    det = GuidanceDetector(M, D, *TANK, DT)
+    # D = 0 (a pure virtual mass) needs a velocity limit since lfd_ds 0.2; one out of reach keeps
+    # the closed-form case
+    det = GuidanceDetector(M, D, *TANK, DT, max_velocity=1e9 if D == 0 else None)
     tr = det.run(np.full((8000, 1), F))
     sim = _first(tr, level) if level > 0 else tr.t[np.flatnonzero(tr.energy > 1.0)[0]]
     assert _close_to_continuous(sim, step_detection_time(F, M, D, *TANK, level=level))

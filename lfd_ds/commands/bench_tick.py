@@ -21,9 +21,14 @@ import numpy as np
 from lfd_ds._io import write_json
 from lfd_ds.ds.analytic import LinearDS
 from lfd_ds.errors import ConfigError
+from lfd_ds.interaction.adaptation import TaskAdaptation
 from lfd_ds.interaction.admittance import Admittance
+from lfd_ds.interaction.bias import BiasEstimator
 from lfd_ds.interaction.controller import MotionComplianceController
 from lfd_ds.interaction.detector import GuidanceDetector
+from lfd_ds.interaction.limits import CommandLimits
+from lfd_ds.interaction.task_fit import TaskFitGate
+from lfd_ds.interaction.wrench_filter import SpikeFilter
 
 SUMMARY = "time one guidance-detector step and one full controller step (median, p99 in us)"
 EXAMPLES = """\
@@ -63,6 +68,15 @@ def _cases(dim: int):
         return MotionComplianceController(LinearDS(A, max_speed=0.5), detector(),
                                           Admittance(6.0, 60.0, dt, dim=dim, **adm), max_speed=1.5)
 
+    def guarded(task):
+        box = ([-1.0] * dim, [1.0] * dim)
+        return MotionComplianceController(task, detector(), Admittance(6.0, 60.0, dt, dim=dim), max_speed=0.5,
+                                          wrench_filter=SpikeFilter(dim, dt), bias=BiasEstimator(dim, dt),
+                                          limits=CommandLimits(0.5, 2.0, box))
+
+    attractors = [np.full(dim, a) for a in (0.0, 0.3, -0.3)]
+    tasks = {f"t{i}": LinearDS(A, attractor=a, max_speed=0.5) for i, a in enumerate(attractors)}
+
     return {
         "detector_step": ("GuidanceDetector.step", detector()),
         "controller_step": ("MotionComplianceController.step (additive, linear DS, speed limits)",
@@ -71,6 +85,16 @@ def _cases(dim: int):
             "... with min compliance, parallel/orthogonal damping, velocity/acceleration limits",
             controller(min_compliance=(0.05, 0.2), damping_parallel=20.0, damping_orthogonal=60.0,
                        max_velocity=1.5, max_acceleration=1.0)),
+        "controller_step_guards": (
+            "... with every guard: spike filter, bias estimate, speed/acceleration/workspace limits",
+            guarded(LinearDS(A, max_speed=0.5))),
+        "controller_step_adaptive": (
+            "MotionComplianceController.step with the authors' adaptation of 3 linear DS, no guards",
+            MotionComplianceController(TaskAdaptation(tasks, initial="t0"), detector(),
+                                       Admittance(6.0, 60.0, dt, dim=dim), max_speed=1.5)),
+        "controller_step_guards_adaptive": (
+            "... and the task-fit gate over a matching-law adaptation of 3 linear DS (the session's shape)",
+            guarded(TaskFitGate(TaskAdaptation(tasks, initial="t0", gain=100.0, law="matching")))),
     }
 
 
@@ -115,7 +139,8 @@ def measure(steps: int = 20000, warmup: int = 2000, dim: int = 3, seed: int = 0)
     return {
         "results": results, "timer_overhead_us": _stats(overhead)["median_us"], "dim": dim,
         "target_median_us": TARGET_US,
-        "target_met": results["controller_step"]["median_us"] <= TARGET_US,
+        "target_met": all(results[k]["median_us"] <= TARGET_US
+                          for k in ("controller_step", "controller_step_guards")),
         "machine": {"python": platform.python_version(), "implementation": platform.python_implementation(),
                     "numpy": np.__version__, "cpus": os.cpu_count(), "platform": platform.platform(),
                     "load_average_1min": os.getloadavg()[0] if hasattr(os, "getloadavg") else None},
@@ -135,7 +160,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"{key:<30} {r['median_us']:9.2f} {r['p99_us']:9.2f} {r['mean_us']:9.2f}  {r['what']}")
     print(f"timer overhead {out['timer_overhead_us']:.3f} us per call (included above)")
     verdict = "met" if out["target_met"] else "MISSED"
-    print(f"target: controller step median <= {TARGET_US:g} us: {verdict}")
+    print(f"target: controller step median <= {TARGET_US:g} us, with and without the guards: {verdict}")
     if args.json:
         write_json(args.json, out)
     if args.strict and not out["target_met"]:

@@ -48,6 +48,21 @@ Parameters and why
   :class:`~lfd_ds.interaction.adaptation.TaskAdaptation`, beliefs starting on the scenario's first
   task, with the authors' null-DS rules.
 
+The guards of the proposed controller (each can be switched off in its :class:`ControllerConfig`;
+``"paper"`` is the paper's method with none of them):
+
+* ``spike_filter``: robust pre-filter of the F/T force, and a stop when the sensor is unusable
+  for 0.1 s (:mod:`lfd_ds.interaction.wrench_filter`);
+* ``bias_estimate``: zeroing at start-up (0.3 s, the robot holds still) and a rate-limited online
+  offset estimate (:mod:`lfd_ds.interaction.bias`);
+* ``task_fit``: proactive only when a task explains the guidance, otherwise a passive follower
+  that holds where the person left it; beliefs move only while someone guides
+  (:mod:`lfd_ds.interaction.task_fit`);
+* ``adaptation_law = "matching"``: the velocity-matching belief update, which lets a committed
+  robot switch to a similar task (:mod:`lfd_ds.interaction.adaptation`);
+* ``limits``: speed 0.5 m/s, acceleration 2 m/s^2 and the tasks' workspace box on every command
+  (:mod:`lfd_ds.interaction.limits`).
+
 Comparison controllers (``--compare``), the same task adaptation and limits, no detection:
 ``"admittance-low"`` / ``"admittance-high"`` (fixed admittance ``M = 6``, ``D = 20`` / ``200``,
 h = 1) and ``"impedance"`` (fixed impedance ``M = 6``, ``D = 60``,
@@ -66,12 +81,16 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 from lfd_ds.errors import ConfigError
-from lfd_ds.interaction.adaptation import DEFAULT_GAIN
+from lfd_ds.interaction.adaptation import DEFAULT_GAIN, LAWS, TaskAdaptation
 from lfd_ds.interaction.admittance import Admittance
 from lfd_ds.interaction.baselines import FixedAdmittance
+from lfd_ds.interaction.bias import BiasEstimator
 from lfd_ds.interaction.controller import MotionComplianceController
 from lfd_ds.interaction.detector import GuidanceDetector
 from lfd_ds.interaction.impedance import FixedImpedance, FixedImpedanceController
+from lfd_ds.interaction.limits import CommandLimits
+from lfd_ds.interaction.task_fit import TaskFitGate
+from lfd_ds.interaction.wrench_filter import SpikeFilter
 
 __all__ = [
     "ControllerConfig",
@@ -83,6 +102,7 @@ __all__ = [
     "MAX_SPEED",
     "controller_config",
     "make_controller",
+    "make_task",
 ]
 
 CONTROL_HZ = 125.0
@@ -95,13 +115,17 @@ DETECTOR = {"mass": 2.0, "damping": 2.0, "tank_size": 4.0, "trigger": 2.0, "diss
 ADMITTANCE = {"mass": 6.0, "damping": 60.0, "max_acceleration": 1.0, "max_velocity": MAX_SPEED}
 #: Controllers :func:`make_controller` knows: name -> description.
 CONTROLLERS = {
-    "proposed": "guidance detection + admittance (M 6, D 60) + task adaptation, x_d = x_t + x_a (eq. 12)",
-    "paper": "the paper's method as published: the same detector, admittance and task adaptation, no guards",
+    "proposed": "the paper's method (detector + admittance M 6, D 60 + task adaptation, eq. 12) with the "
+                "robustness guards: spike filter, bias estimate, task-fit gate, matching law, command limits",
+    "paper": "the paper's method as published: detector + admittance (M 6, D 60) + task adaptation, "
+             "x_d = x_t + x_a (eq. 12), no guards",
     "admittance-low": "fixed admittance M 6, D 20 (h = 1, no detection) + task adaptation",
     "admittance-high": "fixed admittance M 6, D 200 (h = 1, no detection) + task adaptation",
     "impedance": "fixed impedance M 6, D 60 (no detection) + task adaptation",
 }
 KINDS = ("detector", "fixed-admittance", "fixed-impedance")
+#: Continuous-time gain of the proposed controller's (matching-law) task adaptation (s/m^2).
+PROPOSED_GAIN = 100.0
 
 
 @dataclass(frozen=True)
@@ -130,6 +154,11 @@ class ControllerConfig:
     max_force : float
         Force readings above this norm (N) are sensor faults.
     control_hz : float
+    spike_filter, bias_estimate, task_fit : bool
+        The guards (module docstring).
+    adaptation_law : {"authors", "matching"}
+    limits : CommandLimits or None
+        Speed and acceleration limits on every command (the workspace box comes from the tasks).
     """
 
     name: str
@@ -142,10 +171,21 @@ class ControllerConfig:
     max_speed: float = MAX_SPEED
     max_force: float = DETECTOR["max_force"]
     control_hz: float = CONTROL_HZ
+    spike_filter: bool = False
+    bias_estimate: bool = False
+    task_fit: bool = False
+    adaptation_law: str = "authors"
+    limits: CommandLimits | None = None
 
     def __post_init__(self):
         if self.kind not in KINDS:
             raise ConfigError(f"ControllerConfig.kind: expected one of {KINDS}, found {self.kind!r}")
+        if self.adaptation_law not in LAWS:
+            raise ConfigError(f"ControllerConfig.adaptation_law: expected one of {LAWS}, found "
+                              f"{self.adaptation_law!r}")
+        if (self.spike_filter or self.bias_estimate) and self.kind != "detector":
+            raise ConfigError("ControllerConfig: the spike filter and the bias estimate guard the detector; "
+                              f"expected kind 'detector', found {self.kind!r}")
         object.__setattr__(self, "detector", dict(self.detector))
         object.__setattr__(self, "admittance", dict(self.admittance))
 
@@ -172,9 +212,19 @@ class ControllerConfig:
         out["composition"] = {"additive": "x_d = x_t + x_a (eq. 12)",
                               "scaled": "x_d = (1 - h) x_t + x_a (eq. 1)"}[self.composition]
         out["adaptation_gain_s_per_m2"] = self.adaptation_gain
+        out["adaptation_law"] = self.adaptation_law
         out["max_speed_mps"] = self.max_speed
         out["control_hz"] = self.control_hz
+        out["guards"] = {"spike_filter": self.spike_filter, "bias_estimate": self.bias_estimate,
+                         "task_fit": self.task_fit,
+                         "limits": None if self.limits is None else self.limits.as_dict()}
         return out
+
+    @property
+    def guarded(self) -> bool:
+        """Whether any guard is on."""
+        return (self.spike_filter or self.bias_estimate or self.task_fit or self.adaptation_law != "authors"
+                or self.limits is not None)
 
 
 def controller_config(name: str, adaptation_gain: float | None = None) -> ControllerConfig:
@@ -183,7 +233,16 @@ def controller_config(name: str, adaptation_gain: float | None = None) -> Contro
         raise ConfigError(f"controller: expected one of {sorted(CONTROLLERS)}, found {name!r}")
     gain = DEFAULT_GAIN if adaptation_gain is None else float(adaptation_gain)
     common = {"name": name, "description": CONTROLLERS[name], "adaptation_gain": gain}
-    if name in ("proposed", "paper"):
+    if name == "proposed":
+        # the matching law's raw updates scale with the squared speed of the fields, which are slow
+        # (0.05-0.1 m/s) near the starts of the learned tasks: a larger gain than the authors' law
+        # needs lets a similar task win within 1-1.6 s of guidance (tuned on seeds 0-2)
+        common["adaptation_gain"] = PROPOSED_GAIN if adaptation_gain is None else float(adaptation_gain)
+        return ControllerConfig(kind="detector", detector=DETECTOR, admittance=ADMITTANCE, max_speed=0.5,
+                                spike_filter=True, bias_estimate=True, task_fit=True,
+                                adaptation_law="matching",
+                                limits=CommandLimits(max_speed=0.5, max_acceleration=2.0), **common)
+    if name == "paper":
         return ControllerConfig(kind="detector", detector=DETECTOR, admittance=ADMITTANCE, **common)
     if name in ("admittance-low", "admittance-high"):
         damping = 20.0 if name == "admittance-low" else 200.0
@@ -193,17 +252,32 @@ def controller_config(name: str, adaptation_gain: float | None = None) -> Contro
                                                                 "max_velocity": MAX_SPEED}, **common)
 
 
-def make_controller(config: ControllerConfig | str, task, dt: float):
+def make_task(config: ControllerConfig, tasks, *, initial: str) -> TaskAdaptation | TaskFitGate:
+    """The adaptive task of a controller: a :class:`~lfd_ds.interaction.adaptation.TaskAdaptation`
+    over ``tasks`` (name -> DS) with the configured law, behind a
+    :class:`~lfd_ds.interaction.task_fit.TaskFitGate` when ``task_fit`` is on."""
+    adaptation = TaskAdaptation(tasks, initial=initial, gain=config.adaptation_gain,
+                                law=config.adaptation_law)
+    return TaskFitGate(adaptation) if config.task_fit else adaptation
+
+
+def make_controller(config: ControllerConfig | str, task, dt: float, *, workspace=None):
     """The controller described by ``config`` (or the session controller of that name) around
-    ``task`` (an adaptive task or a DS), at period ``dt`` (s)."""
+    ``task`` (an adaptive task or a DS), at period ``dt`` (s); ``workspace`` (low, high) bounds the
+    commands when the configuration has limits."""
     cfg = controller_config(config) if isinstance(config, str) else config
     adm = cfg.admittance
     if cfg.kind == "detector":
         det = GuidanceDetector(dt=dt, dim=3, **cfg.detector)
         arm = Admittance(adm["mass"], adm["damping"], dt, dim=3, max_acceleration=adm["max_acceleration"],
                          max_velocity=adm["max_velocity"])
-        return MotionComplianceController(task, det, arm, composition=cfg.composition,
-                                          max_speed=cfg.max_speed)
+        limits = cfg.limits
+        if limits is not None and workspace is not None:
+            limits = CommandLimits(limits.max_speed, limits.max_acceleration, workspace)
+        return MotionComplianceController(
+            task, det, arm, composition=cfg.composition, max_speed=cfg.max_speed,
+            wrench_filter=SpikeFilter(3, dt, max_force=cfg.max_force) if cfg.spike_filter else None,
+            bias=BiasEstimator(3, dt) if cfg.bias_estimate else None, limits=limits)
     if cfg.kind == "fixed-admittance":
         return FixedAdmittance(task, adm["mass"], adm["damping"], dt, dim=3, max_speed=cfg.max_speed,
                                max_force=cfg.max_force, max_acceleration=adm["max_acceleration"],

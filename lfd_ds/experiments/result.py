@@ -66,6 +66,12 @@ class SessionResult:
         Index of the guidance phase whose person is active, -1 if none.
     person_state : ndarray of int, shape (T,)
         Index into :data:`~lfd_ds.actors.person.STATES` of that person's state (0 if none).
+    force_used : ndarray, shape (T, 3), optional
+        The force the detector got after the guards (spike filter, bias estimate), N.
+    bias : ndarray, shape (T, 3), optional
+        The controller's sensor-offset estimate (N); NaN without the bias guard.
+    stop : dict or None
+        ``{"t_s", "reason"}`` when a guard stopped the robot (the trace ends there).
     phases : list of dict
         Actual phases: name, kind, task, start, end (s), and for guidance the person's events.
     metrics : SessionMetrics or None
@@ -101,6 +107,9 @@ class SessionResult:
     beliefs: np.ndarray
     person: np.ndarray
     person_state: np.ndarray
+    force_used: np.ndarray | None = None
+    bias: np.ndarray | None = None
+    stop: dict | None = None
     phases: list = field(default_factory=list)
     metrics: SessionMetrics | None = None
     reference: SessionResult | None = None
@@ -125,10 +134,13 @@ class SessionResult:
         arrays = {k: getattr(self, k) for k in (
             "t", "x", "x_dot", "joints", "x_dot_desired", "x_dot_task", "x_dot_admittance", "force_sensed",
             "force_human", "force_disturbance", "h", "energy", "beliefs", "person", "person_state")}
+        for k in ("force_used", "bias"):
+            if getattr(self, k) is not None:
+                arrays[k] = getattr(self, k)
         meta = {"scenario": self.scenario.as_dict(), "trial": self.trial.as_dict(),
                 "controller": self.controller,
                 "controller_config": self.config.as_dict(), "seed": self.seed, "dt": self.dt,
-                "task_names": list(self.task_names), "phases": self.phases,
+                "task_names": list(self.task_names), "phases": self.phases, "stop": self.stop,
                 "metrics": None if self.metrics is None else self.metrics.to_dict()}
         with atomic_path(path) as tmp:
             np.savez_compressed(tmp, meta=np.array(json.dumps(meta, default=_json_default)), **arrays)

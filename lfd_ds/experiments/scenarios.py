@@ -16,6 +16,8 @@ one line naming the file, the key, what was expected and what was found)::
     duration = 30.0                  # s, required
     start = "retreat"                # a task (its start box) or [x, y, z] (m, base frame)
     task = "retreat"                 # the task the robot runs first; "none": hold still (null DS)
+    tasks = ["retreat", "reach-left", "reach-right"]   # the candidates of the task adaptation
+                                     # (default: every task of the library)
     seed_variation = true            # whether --seed draws the variations of [variation]
 
     [[guidance]]                     # a simulated person takes the tool
@@ -71,6 +73,7 @@ one line naming the file, the key, what was expected and what was found)::
     goal_error_m = 0.02
     wrong_switches = 0               # per guidance
     final_error_m = 0.01             # per autonomous phase with a task
+    recognition_time_s = 2.0         # per guidance to a task (default: not checked)
 
 The sensor's noise and zeroing are its nominal imperfections (kept in the reference run); its
 bias, drift, spikes, NaN and dropouts and the robot's delay and lag are faults (removed from the
@@ -428,6 +431,7 @@ class Expectations:
     goal_error_m: float | None = 0.02
     wrong_switches: int | None = 0
     final_error_m: float | None = 0.01
+    recognition_time_s: float | None = None
 
     @classmethod
     def from_dict(cls, data, where: str = "expect") -> Expectations:
@@ -444,7 +448,8 @@ class Expectations:
             v = getattr(self, name)
             if v is not None:
                 object.__setattr__(self, name, w.number(name, v, low=0.0, integer=True))
-        for name in ("max_deviation_m", "detection_latency_s", "goal_error_m", "final_error_m"):
+        for name in ("max_deviation_m", "detection_latency_s", "goal_error_m", "final_error_m",
+                     "recognition_time_s"):
             v = getattr(self, name)
             if v is not None:
                 object.__setattr__(self, name, w.number(name, v, positive=True))
@@ -478,6 +483,7 @@ class Scenario:
     duration: float
     start: str | tuple[float, float, float] = "retreat"
     task: str = "retreat"
+    tasks: tuple[str, ...] | None = None
     seed_variation: bool = True
     description: str = ""
     family: str = "custom"
@@ -498,6 +504,7 @@ class Scenario:
         "duration",
         "start",
         "task",
+        "tasks",
         "seed_variation",
         "guidance",
         "disturbance",
@@ -517,6 +524,11 @@ class Scenario:
         set_(self, "start", _task_or_point(w, "start", self.start))
         if not (isinstance(self.task, str) and self.task):
             raise w.fail("task", 'a task name or "none"', self.task)
+        if self.tasks is not None:
+            if not (isinstance(self.tasks, (list, tuple)) and self.tasks
+                    and all(isinstance(t, str) and t for t in self.tasks)):
+                raise w.fail("tasks", "a non-empty list of task names", self.tasks)
+            set_(self, "tasks", tuple(self.tasks))
         for name in ("seed_variation",):
             if not isinstance(getattr(self, name), bool):
                 raise w.fail(name, "true or false", getattr(self, name))
@@ -599,11 +611,12 @@ class Scenario:
         return None if self.task == NO_TASK else self.task
 
     @property
-    def tasks(self) -> tuple[str, ...]:
-        """Every task the scenario names, in order of appearance."""
+    def named_tasks(self) -> tuple[str, ...]:
+        """Every task the scenario names (candidates, start, first task, goals, expected), in order."""
         names = []
         for n in (
-            ([self.start] if isinstance(self.start, str) else [])
+            list(self.tasks or ())
+            + ([self.start] if isinstance(self.start, str) else [])
             + [self.initial_task]
             + [g.goal_task for g in self.guidance]
             + list(self.expect.tasks or ())
@@ -614,7 +627,7 @@ class Scenario:
 
     def check_tasks(self, known) -> None:
         """Raise ConfigError if a task of the scenario is not in ``known`` (names)."""
-        missing = [t for t in self.tasks if t not in known]
+        missing = [t for t in self.named_tasks if t not in known]
         if missing:
             where = (
                 f"scenario file {str(self.path)!r}" if self.path is not None else f"scenario {self.name!r}"

@@ -45,13 +45,14 @@ from lfd_ds.experiments.controllers import (
     ControllerConfig,
     controller_config,
     make_controller,
+    make_task,
 )
 from lfd_ds.experiments.report.metrics import compute_metrics
 from lfd_ds.experiments.result import SessionResult
 from lfd_ds.experiments.scenarios import Scenario, load_scenario
 from lfd_ds.experiments.training import ensure_models, fit_task
 from lfd_ds.experiments.trial import Trial, draw_trial
-from lfd_ds.interaction.adaptation import NULL_NAME, TaskAdaptation
+from lfd_ds.interaction.adaptation import NULL_NAME
 from lfd_ds.robots.base import SimulatedRobot
 from lfd_ds.robots.faults import FaultyRobot
 from lfd_ds.robots.reach import check_reachable
@@ -99,14 +100,15 @@ def _with_faults(robot: SimulatedRobot, trial: Trial) -> SimulatedRobot:
 def _simulate(trial: Trial, models: dict, tasks: Mapping, config: ControllerConfig, *,
               robot: Callable[[], SimulatedRobot], seed: int,
               progress: Callable[[float], None] | None) -> SessionResult:
-    order = [n for n in trial.tasks if n in models] + [n for n in models if n not in trial.tasks]
-    adaptation = TaskAdaptation({n: models[n] for n in order}, initial=trial.initial_task or NULL_NAME,
-                                gain=config.adaptation_gain)
+    order = candidate_tasks(trial, models)
+    task = make_task(config, {n: models[n] for n in order}, initial=trial.initial_task or NULL_NAME)
     attractors = {n: np.asarray(tasks[n].attractor, dtype=float) for n in order}
+    lo = np.min([tasks[n].workspace_low for n in order], axis=0)
+    hi = np.max([tasks[n].workspace_high for n in order], axis=0)
     controller = config.name
     with _with_faults(robot(), trial) as sim:
         dt = sim.dt
-        ctrl = make_controller(config, adaptation, dt)
+        ctrl = make_controller(config, task, dt, workspace=(lo, hi))
         persons = [SimulatedPerson(g.goal, g.start, via=g.via, params=g.params, release=g.release)
                    for g in trial.guidances]
         schedule = trial.disturbance_schedule()
@@ -114,12 +116,14 @@ def _simulate(trial: Trial, models: dict, tasks: Mapping, config: ControllerConf
         obs = sim.reset(position=trial.start_position)
         has_h = config.has_detector
         T = int(round(trial.duration / dt))
-        K = len(adaptation.task_names)
+        K = len(task.task_names)
         z3 = lambda: np.zeros((T, 3))  # noqa: E731
         t_arr, X, V, Q = np.zeros(T), z3(), z3(), np.zeros((T, 6))
         XD, XT, XA, FS, FH, FD = z3(), z3(), z3(), z3(), z3(), z3()
         H, E, B = np.full(T, math.nan), np.full(T, math.nan), np.zeros((T, K))
         P, PS = np.full(T, -1, dtype=int), np.zeros(T, dtype=int)
+        BIAS, FU = np.full((T, 3), math.nan), z3()
+        stop = None
         active = 0
         next_progress = 0.0
         limit2 = (config.max_speed * (1 + 1e-9)) ** 2
@@ -149,6 +153,8 @@ def _simulate(trial: Trial, models: dict, tasks: Mapping, config: ControllerConf
             # the controller sees the F/T estimate, the position and the velocity, nothing else
             force = obs.wrench[:3]
             cmd = ctrl.step(x, force, v)
+            if getattr(ctrl, "stopped", False) and stop is None:
+                stop = {"t_s": round(float(t), 4), "reason": ctrl.stop_reason}
             c0, c1, c2 = cmd.tolist()
             if not c0 * c0 + c1 * c1 + c2 * c2 <= limit2:              # also false for NaN
                 raise DataError(f"controller {controller!r} produced an invalid command {cmd.tolist()} "
@@ -162,7 +168,15 @@ def _simulate(trial: Trial, models: dict, tasks: Mapping, config: ControllerConf
                 H[k], E[k] = ctrl.h, ctrl.energy
             elif config.kind == "fixed-admittance":
                 H[k] = 1.0
-            B[k] = adaptation.beliefs
+            B[k] = task.beliefs
+            FU[k] = getattr(ctrl, "force_used", force)
+            b = getattr(ctrl, "bias_estimate", None)
+            if b is not None:
+                BIAS[k] = b
+            if stop is not None:                 # a guard stopped the controller: stop the robot, say so
+                sim.stop()
+                T = k + 1
+                break
             obs = sim.step(cmd)
             FH[k] = hand
             if mixing:
@@ -172,15 +186,28 @@ def _simulate(trial: Trial, models: dict, tasks: Mapping, config: ControllerConf
                 next_progress += 1.0
         loop, loop_cpu = time.perf_counter() - wall0, time.process_time() - cpu0
         faults = dict(getattr(ctrl, "faults", {}))
+    cut = slice(0, T)
     result = SessionResult(
         scenario=trial.scenario, trial=trial, controller=controller, config=config, seed=seed, dt=dt,
-        task_names=tuple(adaptation.task_names),
-        attractors=attractors, t=t_arr, x=X, x_dot=V, joints=Q, x_dot_desired=XD, x_dot_task=XT,
-        x_dot_admittance=XA, force_sensed=FS, force_human=FH, force_disturbance=FD, h=H, energy=E,
-        beliefs=B, person=P, person_state=PS, faults=faults,
-        timing={"loop_s": loop, "loop_cpu_s": loop_cpu, "simulated_s": T * dt})
+        task_names=tuple(task.task_names), attractors=attractors, t=t_arr[cut], x=X[cut], x_dot=V[cut],
+        joints=Q[cut], x_dot_desired=XD[cut], x_dot_task=XT[cut], x_dot_admittance=XA[cut],
+        force_sensed=FS[cut], force_human=FH[cut], force_disturbance=FD[cut], h=H[cut], energy=E[cut],
+        beliefs=B[cut], person=P[cut], person_state=PS[cut], force_used=FU[cut], bias=BIAS[cut], stop=stop,
+        faults=faults, timing={"loop_s": loop, "loop_cpu_s": loop_cpu, "simulated_s": T * dt})
     result.phases = _segment(trial, persons, T * dt, attractors)
     return result
+
+
+def candidate_tasks(trial: Trial, models: Mapping) -> list[str]:
+    """The tasks the adaptation chooses among: the scenario's ``tasks`` if it names them, else every
+    model, the scenario's own tasks first."""
+    if trial.scenario.tasks:
+        missing = [n for n in trial.scenario.tasks if n not in models]
+        if missing:
+            raise ConfigError(f"scenario {trial.name!r}: expected a model for every candidate task, "
+                              f"missing {missing}")
+        return list(trial.scenario.tasks)
+    return [n for n in trial.tasks if n in models] + [n for n in models if n not in trial.tasks]
 
 
 def _segment(trial: Trial, persons: list[SimulatedPerson], t_end: float, attractors: Mapping) -> list[dict]:
@@ -215,8 +242,7 @@ def run_trial(trial: Trial, models: dict, tasks: Mapping, config: ControllerConf
 
     ``models`` and ``tasks`` are mappings name -> DS / Task; see :func:`run_session`.
     """
-    order = [n for n in trial.tasks if n in models] + [n for n in models if n not in trial.tasks]
-    used = {n: tasks[n] for n in order}
+    used = {n: tasks[n] for n in candidate_tasks(trial, models)}
 
     def make(with_gui: bool) -> Callable[[], SimulatedRobot]:
         return robot if robot is not None else (lambda: default_robot(trial, used, gui=with_gui, seed=seed))

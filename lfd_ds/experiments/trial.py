@@ -118,7 +118,8 @@ class Trial:
 
     @property
     def tasks(self) -> tuple[str, ...]:
-        return self.scenario.tasks
+        """Every task the scenario names."""
+        return self.scenario.named_tasks
 
     @property
     def has_faults(self) -> bool:

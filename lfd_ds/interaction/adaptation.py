@@ -61,6 +61,25 @@ Deviations from the authors' code, each on purpose
   not send it back to idle, and once a task is taken, releasing the robot must leave it doing that
   task. Both can be switched off to study the plain law.
 * **Double precision** throughout (the code uses single precision floats).
+
+A second law, on purpose (``law="matching"``; the default stays the authors')
+-----------------------------------------------------------------------------
+With the authors' law a committed robot cannot switch to a similar task: from a pure belief
+:math:`e_m` the switch toward :math:`f_k` needs (above, with :math:`|f_k| = |f_m| = s`, angle
+:math:`\\theta`, and the person moving the robot along :math:`f_k` at speed :math:`v`)
+:math:`v > s \\cos\\theta / (1 - \\cos\\theta)`: 2.4 times the task speed at 45 degrees, 6.5 times at
+30. The cross term :math:`2 f_i^T(\\dot x_d - b_i f_i)` of :math:`r_i`, which penalises mixing
+correlated tasks, is what makes the vertex sticky; a library of more than three tasks has such
+pairs. The *matching* law drops it, :math:`r_i = -\\|\\dot x_r - f_i\\|^2` for every candidate (the
+null DS, whose field is zero, included, and no null margin): the beliefs flow to the field nearest
+to the measured velocity, and winner-take-all, the clipping and the renormalisation still end them
+on a vertex. A committed robot moved along :math:`f_k` now switches as soon as
+:math:`\\|\\dot x_r - f_k\\| < \\|\\dot x_r - f_m\\|`, whatever the angle. The price: the law no longer
+prefers pure beliefs among correlated tasks, which matters little once winner-take-all acts, and
+it changes the switching time of dissimilar tasks (for Fig. 8's opposite fields it switches as fast
+as the authors' law, :mod:`lfd_ds.evaluation.paper.fig8`). The proposed controller uses it behind
+:class:`~lfd_ds.interaction.task_fit.TaskFitGate`, which also updates the beliefs only while someone
+guides.
 * **Clipping and renormalisation kept** as in the code (renormalisation since 2017-07).
 * **Faults never reach the command.** A non-finite position keeps the previous beliefs and the
   previous task velocities; a non-finite task velocity is replaced by zero (as the LASA DS nodes
@@ -97,7 +116,21 @@ __all__ = [
     "switch_margin",
     "DEFAULT_GAIN",
     "NULL_NAME",
+    "LAWS",
 ]
+
+#: The raw-update laws (``law=``). ``"authors"``: the authors' law, ``r_i = -||x_r' - f_i||^2 -
+#: 2 f_i^T (x_d' - b_i f_i)`` (step 1 of the module docstring). ``"matching"``: the velocity-matching
+#: law ``r_i = -||x_r' - f_i||^2`` for every candidate (the null DS too, whose field is zero; no
+#: null margin): the beliefs flow to the field nearest to the measured velocity.
+LAWS = ("authors", "matching")
+
+
+def _law(law: str) -> bool:
+    if law not in LAWS:
+        raise ConfigError(f"law: expected one of {LAWS}, found {law!r}")
+    return law == "matching"
+
 
 #: Default continuous-time gain :math:`\epsilon_{cont}` in 1/s per (m/s)^2, for task speeds of
 #: 0.1-0.3 m/s (the LASA DS nodes trim their outputs to 0.2-0.3 m/s). In Fig. 8 (two opposite
@@ -115,8 +148,11 @@ NULL_NAME = "null"
 # magnitude faster this way than with numpy's per-call overhead in a 1 kHz loop)
 # --------------------------------------------------------------------------------------------
 
-def _raw_update(b: list[float], F: list[list[float]], v: list[float], null_margin: bool) -> list[float]:
+def _raw_update(b: list[float], F: list[list[float]], v: list[float], null_margin: bool,
+                matching: bool = False) -> list[float]:
     K, d = len(b), len(v)
+    if matching:
+        return _raw_update_matching(F, v)
     xd = [0.0] * d
     for i in range(K):
         bi, Fi = b[i], F[i]
@@ -143,6 +179,18 @@ def _raw_update(b: list[float], F: list[list[float]], v: list[float], null_margi
     return r
 
 
+def _raw_update_matching(F: list[list[float]], v: list[float]) -> list[float]:
+    """``r_i = -||x_r' - f_i||^2`` for every candidate, the null DS included (its field is zero)."""
+    r = []
+    for Fi in F:
+        err = 0.0
+        for fij, vj in zip(Fi, v, strict=True):
+            e = vj - fij
+            err += e * e
+        r.append(-err)
+    return r
+
+
 def _winner_take_all(b: list[float], r: list[float]) -> tuple[list[float], int]:
     K = len(r)
     w = 0
@@ -166,8 +214,9 @@ def _winner_take_all(b: list[float], r: list[float]) -> tuple[list[float], int]:
 
 
 def _adaptation_step(b: list[float], F: list[list[float]], v: list[float], rate: float,
-                     null_margin: bool, null_lockout: float | None) -> tuple[list[float], int] | None:
-    r = _raw_update(b, F, v, null_margin)
+                     null_margin: bool, null_lockout: float | None,
+                     matching: bool = False) -> tuple[list[float], int] | None:
+    r = _raw_update(b, F, v, null_margin, matching)
     if not all(math.isfinite(a) for a in r):
         return None
     locked = null_lockout is not None and b[0] < null_lockout
@@ -195,7 +244,7 @@ def _adaptation_step(b: list[float], F: list[list[float]], v: list[float], rate:
 
 
 def raw_update(beliefs: npt.ArrayLike, velocities: npt.ArrayLike, x_dot_real: npt.ArrayLike, *,
-               null_margin: bool = True) -> np.ndarray:
+               null_margin: bool = True, law: str = "authors") -> np.ndarray:
     """Raw belief updates :math:`r_i` of the task-adaptation law (step 1 above).
 
     Parameters
@@ -208,6 +257,8 @@ def raw_update(beliefs: npt.ArrayLike, velocities: npt.ArrayLike, x_dot_real: np
         Measured velocity :math:`\\dot x_r` in m/s.
     null_margin : bool
         Apply the authors' margin that makes the null DS harder to win.
+    law : {"authors", "matching"}
+        See :data:`LAWS`.
 
     Returns
     -------
@@ -215,7 +266,7 @@ def raw_update(beliefs: npt.ArrayLike, velocities: npt.ArrayLike, x_dot_real: np
         :math:`r_i` in (m/s)^2; may hold ``inf``/``nan`` if the inputs overflow.
     """
     b, F, v = _lists(beliefs, velocities, x_dot_real)
-    return np.array(_raw_update(b, F, v, null_margin))
+    return np.array(_raw_update(b, F, v, null_margin, _law(law)))
 
 
 def winner_take_all(beliefs: npt.ArrayLike, r: npt.ArrayLike) -> tuple[np.ndarray, int]:
@@ -358,6 +409,8 @@ class TaskAdaptation:
         ``None`` lets the null DS compete like any task.
     dim : int, optional
         State dimension d; taken from the tasks' ``dim`` attributes or the first call otherwise.
+    law : {"authors", "matching"}
+        Raw-update law (:data:`LAWS`; the second law is explained in the module docstring).
 
     Attributes
     ----------
@@ -391,7 +444,7 @@ class TaskAdaptation:
     def __init__(self, tasks: Mapping[str, DS] | Sequence[tuple[str, DS]] | Sequence[DS], *,
                  gain: float = DEFAULT_GAIN, initial: str | int | npt.ArrayLike | None = None,
                  null_margin: bool = True, null_lockout: float | None = 0.2,
-                 dim: int | None = None):
+                 dim: int | None = None, law: str = "authors"):
         names, fns = _parse_tasks(tasks)
         try:
             gain = float(gain)
@@ -409,6 +462,8 @@ class TaskAdaptation:
         if len(dims) > 1:
             raise ConfigError(f"tasks must share one state dimension, found dimensions {sorted(dims)}")
         self.gain = gain
+        self.law = law
+        self._matching = _law(law)
         self.null_margin = bool(null_margin)
         self.null_lockout = null_lockout
         self._fns: tuple[DS, ...] = tuple(fns)
@@ -546,7 +601,8 @@ class TaskAdaptation:
             F.append([float(a) for a in y])
         return F
 
-    def step(self, x: npt.ArrayLike, x_dot_real: npt.ArrayLike, dt: float) -> np.ndarray:
+    def step(self, x: npt.ArrayLike, x_dot_real: npt.ArrayLike, dt: float, *,
+             update: bool = True) -> np.ndarray:
         """Update the beliefs from one measurement and return the desired velocity.
 
         Parameters
@@ -557,6 +613,8 @@ class TaskAdaptation:
             Measured velocity :math:`\\dot x_r` in m/s.
         dt : float
             Time since the previous update in s (> 0, finite).
+        update : bool
+            Update the beliefs (default); False only evaluates the tasks with the beliefs held.
 
         Returns
         -------
@@ -582,13 +640,12 @@ class TaskAdaptation:
         d = self._dim
         if len(xl) != d or len(vl) != d:
             raise DataError(f"x and x_dot_real must have shape ({d},), got ({len(xl)},) and ({len(vl)},)")
-        return np.array(self._step(xl, vl, dt))
+        return np.array(self._step(xl, vl, dt, update))
 
     __call__ = step
 
-    def _step(self, xl: list[float], vl: list[float], dt: float) -> list[float]:
+    def _step(self, xl: list[float], vl: list[float], dt: float, update: bool = True) -> list[float]:
         d = self._dim
-        update = True
         if not all(math.isfinite(a) for a in xl):
             self._fault("non-finite position: previous beliefs and task velocities kept")
             F = self._F               # zero-order hold of the last valid evaluation
@@ -608,7 +665,8 @@ class TaskAdaptation:
             self._fault("non-finite measured velocity: beliefs kept")
             update = False
         if update:
-            result = _adaptation_step(self._b, F, vl, self.gain * dt, self.null_margin, self.null_lockout)
+            result = _adaptation_step(self._b, F, vl, self.gain * dt, self.null_margin, self.null_lockout,
+                                      self._matching)
             if result is None:
                 self._fault("belief update overflowed: beliefs kept")
             else:

@@ -235,7 +235,8 @@ class Admittance:
         task_velocity : array-like, shape (n,), optional
             ``x_t'`` (m/s), for the parallel/orthogonal damping.
         speed : float, optional
-            Robot speed (m/s) for the minimum compliance (default: ``||x_a'||``).
+            Robot speed (m/s) for the minimum compliance; required with ``min_compliance`` (the
+            admittance's own velocity is zero at rest, so eq. 15's minimum would never act).
         """
         f = _as_list("force", force, self._dim)
         if not all(math.isfinite(a) for a in f):
@@ -249,11 +250,12 @@ class Admittance:
         """:meth:`step` on lists of floats (the controller's fast path); ``force`` is finite."""
         ratio = 0.0 if not h > 0.0 else (1.0 if h > 1.0 else h)  # NaN -> 0
         if self._min_comp is not None:
-            if speed is None or not math.isfinite(speed):
-                s = 0.0
-                for a in self._v:
-                    s += a * a
-                speed = math.sqrt(s)
+            if speed is None:
+                raise DataError("Admittance with min_compliance: expected the robot speed (speed=...), "
+                                "found none; "
+                                "the admittance's own velocity is zero at rest, so eq. 15 would never act")
+            if not math.isfinite(speed):
+                speed = 0.0                                  # a faulty speed: no minimum compliance
             hmin = min_compliance(speed, *self._min_comp)
             if hmin > ratio:
                 ratio = hmin

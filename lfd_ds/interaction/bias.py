@@ -10,10 +10,11 @@ The paper's answer is to zero the sensor; :class:`BiasEstimator` does that and k
    estimate. Nobody may touch the tool then (a real cell asks for it; the UR backend zeroes
    before it enables guidance).
 2. **Online estimate.** Afterwards the estimate ``b`` follows slow changes (temperature drift,
-   cable tension): every tick, when no guidance is detected (``h < h_quiet``) and the residual
-   force, low-passed over ``filter_time``, is small (``|F - b| < quiet``), ``b`` moves toward it
-   by at most ``rate dt`` per axis. A real push is detected within about 0.5 s and freezes the
-   estimate; before that it can move ``b`` by at most ``0.5 s x rate`` = 0.25 N.
+   cable tension): every tick, when the detector's tank is nearly empty (``E < energy_quiet``,
+   0.2 J: nothing persistent is pushing) and no guidance is detected (``h < h_quiet``), and the
+   residual force, low-passed over ``filter_time``, is small (``|F - b| < quiet``), ``b`` moves
+   toward it by at most ``rate dt`` per axis. A real push fills the tank within a fraction of a
+   second and freezes the estimate; before that it can move ``b`` by a few hundredths of a newton.
 3. **Clamp.** ``|b_i| <= max_bias`` per axis (10 N): beyond that the offset is no offset (a
    broken sensor, a tool that should be declared as payload) and the estimate stops there.
 
@@ -57,6 +58,8 @@ def bias_update(
     quiet: float,
     h_quiet: float,
     max_bias: float,
+    energy: float = 0.0,
+    energy_quiet: float = math.inf,
 ) -> list[float]:
     """One online step of the offset estimate (pure; see the module docstring).
 
@@ -70,13 +73,15 @@ def bias_update(
         The detector's interaction ratio of the previous tick.
     dt : float
     rate, quiet, h_quiet, max_bias : float
+    energy, energy_quiet : float
+        The detector's tank energy (J) and the level below which the estimate may learn.
 
     Returns
     -------
     list of float
         The new estimate.
     """
-    if h >= h_quiet:
+    if h >= h_quiet or energy >= energy_quiet:
         return bias
     s = 0.0
     for r in residual_lp:
@@ -108,6 +113,8 @@ class BiasEstimator:
         The estimate learns only while the low-passed residual is below this (N).
     h_quiet : float
         ... and while h is below this.
+    energy_quiet : float
+        ... and while the detector's tank energy is below this (J).
     max_bias : float
         Clamp of the estimate per axis (N).
     filter_time : float
@@ -130,6 +137,7 @@ class BiasEstimator:
         rate: float = 0.5,
         quiet: float = 3.0,
         h_quiet: float = 0.05,
+        energy_quiet: float = 0.2,
         max_bias: float = 10.0,
         filter_time: float = 0.2,
     ):
@@ -139,6 +147,7 @@ class BiasEstimator:
             ("quiet", quiet),
             ("max_bias", max_bias),
             ("filter_time", filter_time),
+            ("energy_quiet", energy_quiet),
         ):
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise ConfigError(f"BiasEstimator.{name}: expected a positive number, found {v!r}")
@@ -152,6 +161,7 @@ class BiasEstimator:
         self.rate = float(rate)
         self.quiet = float(quiet)
         self.h_quiet = float(h_quiet)
+        self.energy_quiet = float(energy_quiet)
         self.max_bias = float(max_bias)
         self._alpha = -math.expm1(-dt / filter_time)
         self.reset()
@@ -166,8 +176,9 @@ class BiasEstimator:
     def zeroing(self) -> bool:
         return self._k < self.startup_ticks
 
-    def step(self, force: Sequence[float], h: float) -> list[float]:
-        """Update with one (filtered, finite) force sample and the previous h; returns ``F - b``."""
+    def step(self, force: Sequence[float], h: float, energy: float = 0.0) -> list[float]:
+        """Update with one (filtered, finite) force sample and the detector's previous h and tank
+        energy (J); returns ``F - b``."""
         if self._k < self.startup_ticks:
             self._k += 1
             for i, f in enumerate(force):
@@ -177,16 +188,18 @@ class BiasEstimator:
                 self.bias = [max(-m, min(m, s / self._k)) for s in self._sum]
             return [0.0] * self.dim  # nothing to detect while zeroing
         a = self._alpha
-        res = [f - b for f, b in zip(force, self.bias, strict=True)]
-        self._lp = [lp + a * (r - lp) for lp, r in zip(self._lp, res, strict=True)]
-        self.bias = bias_update(
-            self.bias,
-            self._lp,
-            h,
-            self.dt,
-            rate=self.rate,
-            quiet=self.quiet,
-            h_quiet=self.h_quiet,
-            max_bias=self.max_bias,
-        )
-        return [f - b for f, b in zip(force, self.bias, strict=True)]
+        bias, lp = self.bias, self._lp
+        n = len(bias)
+        s2 = 0.0
+        for i in range(n):
+            li = lp[i] + a * (force[i] - bias[i] - lp[i])
+            lp[i] = li
+            s2 += li * li
+        if h < self.h_quiet and energy < self.energy_quiet and s2 < self.quiet * self.quiet:
+            # the pure bias_update, inlined for the 1 kHz loop (tested equal)
+            step, m = self.rate * self.dt, self.max_bias
+            for i in range(n):
+                r = lp[i]
+                b = bias[i] + (r if -step <= r <= step else (step if r > 0 else -step))
+                bias[i] = m if b > m else (-m if b < -m else b)
+        return [force[i] - bias[i] for i in range(n)]

@@ -10,6 +10,9 @@ import numpy.typing as npt
 
 from lfd_ds.errors import ConfigError, DataError
 from lfd_ds.interaction._tank import clamp_norm
+from lfd_ds.interaction.bias import BiasEstimator
+from lfd_ds.interaction.limits import CommandLimits, limit_command
+from lfd_ds.interaction.wrench_filter import SpikeFilter
 
 __all__ = ["MotionComplianceController", "COMPOSITIONS"]
 
@@ -70,6 +73,18 @@ class MotionComplianceController:
     composition : {"additive", "scaled"}, default "additive"
     max_speed : float, optional
         Norm limit of the desired velocity (m/s). Default: none (the output is still finite).
+    wrench_filter : SpikeFilter, optional
+        Robust pre-filter of the force (:mod:`lfd_ds.interaction.wrench_filter`), before the
+        detector. When it declares the sensor unusable the controller stops: it commands zero
+        velocity from then on and sets :attr:`stop_reason`.
+    bias : BiasEstimator, optional
+        Zeroing at start-up and online offset estimate (:mod:`lfd_ds.interaction.bias`): the
+        detector and the admittance get ``F - b``; during the zeroing window the command is zero.
+    limits : CommandLimits, optional
+        Speed, acceleration and workspace limits applied to the command last
+        (:mod:`lfd_ds.interaction.limits`).
+
+    The guards are off by default: without them this is the paper's controller as published.
 
     Notes
     -----
@@ -105,7 +120,8 @@ class MotionComplianceController:
     """
 
     def __init__(self, task, detector, admittance, composition: str = "additive",
-                 max_speed: float | None = None):
+                 max_speed: float | None = None, *, wrench_filter: SpikeFilter | None = None,
+                 bias: BiasEstimator | None = None, limits: CommandLimits | None = None):
         if composition not in COMPOSITIONS:
             raise ConfigError(f"composition: expected one of {COMPOSITIONS}, found {composition!r}")
         if not (hasattr(task, "step") or callable(task)):
@@ -134,6 +150,14 @@ class MotionComplianceController:
         self._fast_task = None if self._adaptive else getattr(task, "at_point", None)
         self._det_fast = getattr(detector, "_step_list", None)
         self._adm_fast = admittance._step_list
+        self._filter = wrench_filter
+        self._bias = bias
+        self._limits = limits
+        self._guided_task = bool(getattr(task, "uses_guidance", False))
+        self._guided_fast = getattr(task, "_step_list", None) if self._guided_task else None
+        # TaskAdaptation's list-based step (same result as step(), without the array round trips)
+        plain_adaptive = self._adaptive and not self._guided_task
+        self._adaptive_fast = getattr(task, "_step", None) if plain_adaptive else None
         self.reset()
 
     def reset(self) -> None:
@@ -147,6 +171,11 @@ class MotionComplianceController:
         self._xa = zero
         self._xd = zero
         self._last_x = None
+        self._force_used = zero
+        self.stop_reason: str | None = None
+        for guard in (self._filter, self._bias):
+            if guard is not None:
+                guard.reset()
         self._position_faults = 0
         self._velocity_faults = 0
         self._task_faults = 0
@@ -173,6 +202,21 @@ class MotionComplianceController:
         d = self._dim
         xl = _list("x", x, d)
         fl = _list("force", force, d)
+        if self._filter is not None:
+            fl = self._filter.step(fl)
+            if self._filter.unusable and self.stop_reason is None:
+                self.stop_reason = (f"F/T sensor unusable: no valid force sample for "
+                                    f"{self._filter.dark_time:.3f} s")
+        if self._bias is not None:
+            fl = self._bias.step(fl, self._detector.h, self._detector.energy)
+        self._force_used = fl
+        if self.stop_reason is not None or (self._bias is not None and self._bias.zeroing):
+            # stopped, or zeroing the sensor: hold still (the detector sees the zeroed force)
+            if self._det_fast is not None:
+                self._det_fast(fl)
+            zero = [0.0] * d
+            self._xt = self._xa = self._xd = zero
+            return np.zeros(d)
         if self._det_fast is not None:
             h = self._det_fast(fl)
             f = self._detector._f
@@ -188,7 +232,7 @@ class MotionComplianceController:
                 vr = self._xd
         if _finite(xl):
             self._last_x = xl
-            xt = self._task_velocity(xl, vr)
+            xt = self._task_velocity(xl, vr, h, f)
         else:
             self._position_faults += 1
             xt = [0.0] * d
@@ -205,15 +249,24 @@ class MotionComplianceController:
             self._output_faults += 1
             xd = [0.0] * d
         xd = clamp_norm(xd, self._max_speed)
+        if self._limits is not None:
+            xd = limit_command(xd, self._xd, self._last_x, self._limits, self._dt)
         self._xt = xt
         self._xa = xa
         self._xd = xd
         return np.array(xd)
 
-    def _task_velocity(self, xl: list[float], vr: list[float]) -> list[float]:
+    def _task_velocity(self, xl: list[float], vr: list[float], h: float, f: list[float]) -> list[float]:
         d = self._dim
         if self._fast_task is not None:
             xt = self._fast_task(xl)
+        elif self._guided_fast is not None and self._task.dim == d:
+            xt = self._guided_fast(xl, vr, self._dt, h, f)
+        elif self._guided_task:
+            out = self._task.step(np.array(xl), np.array(vr), self._dt, h=h, force=np.array(f))
+            xt = _list("task.step(...)", np.asarray(out, dtype=float), d)
+        elif self._adaptive_fast is not None and getattr(self._task, "dim", None) == d:
+            xt = list(self._adaptive_fast(xl, vr, self._dt))
         elif self._adaptive:
             out = self._task.step(np.array(xl), np.array(vr), self._dt)
             xt = _list("task.step(...)", np.asarray(out, dtype=float), d)
@@ -236,6 +289,21 @@ class MotionComplianceController:
         return self._detector.energy
 
     @property
+    def force_used(self) -> np.ndarray:
+        """The force the detector got on the last tick, after the guards (N), shape (d,)."""
+        return np.array(self._force_used)
+
+    @property
+    def bias_estimate(self) -> np.ndarray | None:
+        """The current sensor-offset estimate (N), or None without the bias guard."""
+        return None if self._bias is None else np.array(self._bias.bias)
+
+    @property
+    def stopped(self) -> bool:
+        """Whether the controller stopped on a guard (:attr:`stop_reason`)."""
+        return self.stop_reason is not None
+
+    @property
     def task_velocity(self) -> np.ndarray:
         """``x_t'`` of the last tick (m/s), shape (d,)."""
         return np.array(self._xt)
@@ -253,10 +321,16 @@ class MotionComplianceController:
     @property
     def faults(self) -> dict[str, int]:
         """Counts of handled faults: ``force`` (detector), ``position``, ``velocity``, ``task``,
-        ``admittance`` (overflow) and ``output`` (overflow of the composition)."""
-        return {"force": int(getattr(self._detector, "faults", 0)), "position": self._position_faults,
-                "velocity": self._velocity_faults, "task": self._task_faults,
-                "admittance": int(getattr(self._admittance, "faults", 0)), "output": self._output_faults}
+        ``admittance`` (overflow) and ``output`` (overflow of the composition); with the spike
+        filter also ``filter_invalid``, ``filter_spikes``, ``filter_confirmed_steps``."""
+        out = {"force": int(getattr(self._detector, "faults", 0)), "position": self._position_faults,
+               "velocity": self._velocity_faults, "task": self._task_faults,
+               "admittance": int(getattr(self._admittance, "faults", 0)), "output": self._output_faults}
+        if self._filter is not None:
+            c = self._filter.counts
+            out.update(filter_invalid=c["invalid"], filter_spikes=c["spike"],
+                       filter_confirmed_steps=c["confirmed"])
+        return out
 
     @property
     def task(self):

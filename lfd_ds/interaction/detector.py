@@ -66,11 +66,18 @@ def _dims_of(mass, damping) -> int | None:
 
 
 def check_euler_stable(name: str, inv_mass: list[float], damping: list[float], dt: float) -> None:
-    """Refuse ``dt D / M >= 2``: the explicit Euler step of a mass-damper would diverge."""
+    """Refuse ``dt D / M >= 1``.
+
+    The explicit Euler step of a mass-damper, ``v <- (1 - dt D / M) v + dt F / M``, diverges for
+    ``dt D / M >= 2``; between 1 and 2 it converges but the factor is negative, so the velocity flips
+    sign every step: a virtual admittance that oscillates at the sample rate no longer integrates
+    the force, and its input power ``v . F`` stops measuring persistence.
+    """
     worst = max(d * im for d, im in zip(damping, inv_mass, strict=True)) * dt
-    if worst >= 2.0:
-        raise ConfigError(f"{name}: explicit Euler is unstable for dt * D / M = {worst:.3g}; expected "
-                          f"< 2 (use a smaller dt, a larger mass or a smaller damping)")
+    if worst >= 1.0:
+        raise ConfigError(f"{name}: the explicit Euler step of the mass-damper flips sign every step for "
+                          f"dt * D / M = {worst:.3g}; expected < 1 (use a smaller dt, a larger mass or a "
+                          f"smaller damping)")
 
 
 @dataclass(frozen=True)
@@ -225,6 +232,11 @@ class GuidanceDetector:
         self._max_acc = _positive("max_acceleration", max_acceleration, allow_none=True)
         self._max_vel = _positive("max_velocity", max_velocity, allow_none=True)
         check_euler_stable("GuidanceDetector", self._inv_mass, self._damping, self._dt)
+        if self._max_vel is None and min(self._damping) == 0.0:
+            raise ConfigError("GuidanceDetector: with a zero damping and no max_velocity the virtual "
+                              "velocity integrates any constant force without bound, so any small bias "
+                              "fills the tank; "
+                              "expected damping > 0 or a max_velocity")
         self.reset()
 
     # -- state ---------------------------------------------------------------------------

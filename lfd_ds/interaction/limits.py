@@ -102,23 +102,37 @@ def limit_command(
     dt : float
         Control period (s).
     """
-    v = [float(a) for a in cmd]
-    s = math.sqrt(sum(a * a for a in v))
-    if s > limits.max_speed:
-        v = [a * (limits.max_speed / s) for a in v]
+    v = list(cmd)
+    n = len(v)
+    s = 0.0
+    for a in v:
+        s += a * a
+    vmax = limits.max_speed
+    if s > vmax * vmax:
+        k = vmax / math.sqrt(s)
+        v = [a * k for a in v]
     a_max = limits.max_acceleration
     if a_max is not None:
-        d = [a - b for a, b in zip(v, prev, strict=True)]
-        n = math.sqrt(sum(a * a for a in d))
         step = a_max * dt
-        if n > step:
-            v = [b + a * (step / n) for a, b in zip(d, prev, strict=True)]
-    if limits.workspace is not None and x is not None:
-        lo, hi = limits.workspace
+        d = [v[i] - prev[i] for i in range(n)]
+        s = 0.0
+        for a in d:
+            s += a * a
+        if s > step * step:
+            k = step / math.sqrt(s)
+            v = [prev[i] + d[i] * k for i in range(n)]
+    box = limits.workspace
+    if box is not None and x is not None:
+        lo, hi = box
         step = (a_max if a_max is not None else 2.0) * dt
-        for i in range(min(len(v), len(lo))):
-            if v[i] > 0.0:
-                v[i] = min(v[i], _stoppable(hi[i] - x[i], step, dt))
-            elif v[i] < 0.0:
-                v[i] = max(v[i], -_stoppable(x[i] - lo[i], step, dt))
+        for i in range(min(n, len(lo))):
+            vi = v[i]
+            if vi > 0.0:
+                cap = _stoppable(hi[i] - x[i], step, dt)
+                if vi > cap:
+                    v[i] = cap
+            elif vi < 0.0:
+                cap = _stoppable(x[i] - lo[i], step, dt)
+                if vi < -cap:
+                    v[i] = -cap
     return v

@@ -16,10 +16,13 @@ adds the missing case:
   task's field points, ``cos(x_r', f_w(x)) >= cos(fit_angle)`` (25 degrees), and the person does
   not hold the robot back against the field, ``-F . f_w / |f_w| <= oppose_force`` (2 N).
 * **Proactive follower** (the paper's role) only while the winner explains the guidance: the
-  task velocity is the adaptation's ``sum_i b_i f_i(x)``. **Passive follower** otherwise: the task
-  velocity is zero and the robot follows the admittance alone.
-* **Hold.** A guidance that ends (h falls below ``h_guided``) while no task explains it leaves
-  the robot where the person left it: the beliefs are set to the null DS, ``x_t' = 0``, and only a
+  task velocity is the adaptation's ``sum_i b_i f_i(x)``. **Passive follower** otherwise, once the
+  guidance is detected (``h >= h_passive``, 0.5): the task velocity is zero and the robot follows
+  the admittance alone. Below ``h_passive`` the robot keeps its task as in the paper, so the person
+  pushes against it and the tank fills as fast as it does without the gate.
+* **Hold.** A detected guidance (h reached ``h_passive``) that ends (h falls below ``h_guided``)
+  while no task explains it leaves the robot where the person left it (a bump that only nudges h
+  changes nothing): the beliefs are set to the null DS, ``x_t' = 0``, and only a
   new guidance moves them again. Holding is the null task.
 
 :attr:`TaskFitGate.beliefs` are the *effective* beliefs, the ones the robot acts on: the null DS
@@ -52,6 +55,8 @@ class TaskFitGate:
     adaptation : TaskAdaptation
     h_guided : float
         Level of h above which a person is guiding (beliefs update, the gate measures).
+    h_passive : float
+        Level of h from which an unexplained guidance makes the robot a passive follower.
     fit_angle : float
         Largest average angle between the measured velocity and the winner's field (degrees).
     oppose_force : float
@@ -74,6 +79,7 @@ class TaskFitGate:
         adaptation: TaskAdaptation,
         *,
         h_guided: float = 0.1,
+        h_passive: float = 0.5,
         fit_angle: float = 25.0,
         oppose_force: float = 2.0,
         window: float = 0.25,
@@ -83,8 +89,9 @@ class TaskFitGate:
     ):
         if not isinstance(adaptation, TaskAdaptation):
             raise ConfigError(f"adaptation: expected a TaskAdaptation, found {type(adaptation).__name__}")
-        if not 0.0 < h_guided < 1.0:
-            raise ConfigError(f"h_guided: expected a level in (0, 1), found {h_guided!r}")
+        if not 0.0 < h_guided <= h_passive < 1.0:
+            raise ConfigError(f"h_guided, h_passive: expected 0 < h_guided <= h_passive < 1, found "
+                              f"{h_guided!r}, {h_passive!r}")
         if not 0.0 < fit_angle < 90.0:
             raise ConfigError(f"fit_angle: expected an angle in (0, 90) degrees, found {fit_angle!r}")
         for name, v in (
@@ -98,18 +105,22 @@ class TaskFitGate:
                 raise ConfigError(f"{name}: expected a number >= 0, found {v!r}")
         self.adaptation = adaptation
         self.h_guided = float(h_guided)
+        self.h_passive = float(h_passive)
         self.cos_fit = math.cos(math.radians(fit_angle))
         self.oppose_force = float(oppose_force)
         self.window = float(window)
         self.evidence = float(evidence)
         self.min_force = float(min_force)
         self.min_speed = float(min_speed)
+        self._alpha_dt = math.nan
+        self._alpha_val = 1.0
         self.reset()
 
     # -- state ---------------------------------------------------------------------------------
     def reset(self, initial=None) -> TaskFitGate:
         self.adaptation.reset(initial)
         self._guided = False
+        self._passive_ok = False
         self._cos = 0.0
         self._oppose = 0.0
         self._seen = 0.0
@@ -134,8 +145,8 @@ class TaskFitGate:
 
     @property
     def gate_open(self) -> bool:
-        """Whether the robot runs its beliefs (not guided, or guided and explained)."""
-        return (not self._guided) or self.explained
+        """Whether the robot runs its beliefs (not guided, guided below ``h_passive``, or explained)."""
+        return (not self._passive_ok) or self.explained
 
     @property
     def beliefs(self) -> np.ndarray:
@@ -169,23 +180,38 @@ class TaskFitGate:
         force: npt.ArrayLike | None = None,
     ) -> np.ndarray:
         """The task velocity for one tick (m/s), given h and the (bias-corrected) force of this tick."""
+        xl = [float(a) for a in np.asarray(x, dtype=float).reshape(-1)]
+        vl = [float(a) for a in np.asarray(x_dot_real, dtype=float).reshape(-1)]
+        fl = None if force is None else [float(a) for a in np.asarray(force, dtype=float).reshape(-1)]
+        ad = self.adaptation
+        if ad.dim is None:
+            ad.step(np.array(xl), np.array(vl), dt, update=False)   # learns the dimension
+        return np.array(self._step_list(xl, vl, dt, h, fl))
+
+    __call__ = step
+
+    def _step_list(self, xl: list[float], vl: list[float], dt: float, h: float,
+                   fl: list[float] | None) -> list[float]:
+        """:meth:`step` on lists (the controller's fast path)."""
         guided = h >= self.h_guided
         if guided and not self._guided:  # a new guidance: fresh evidence
             self._cos, self._oppose, self._seen = 0.0, 0.0, 0.0
             self.explained = False
             self._winner = -1
-        if not guided and self._guided and not self.explained:
-            self.adaptation.reset(0)  # let go, no task explained it: hold
+        if not guided and self._guided and self._passive_ok and not self.explained:
+            self.adaptation.reset(0)  # a detected guidance ends and no task explained it: hold
             self.holding = True
+        self._passive_ok = guided and (h >= self.h_passive or self._passive_ok)
         self._guided = guided
         ad = self.adaptation
-        xt = ad.step(x, x_dot_real, dt, update=guided)
+        xt = ad._step(xl, vl, dt, guided)
         w = ad.winner
         if guided:
             if w != self._winner:  # a new winner must show its fit anew
                 self._cos, self._oppose, self._seen = 0.0, 0.0, 0.0
                 self._winner = w
-            self._measure(ad, w, x_dot_real, force, dt)
+            if w != 0 and fl is not None:
+                self._measure(ad._F[w], vl, fl, dt)
             self.explained = (
                 w != 0
                 and self._seen >= self.evidence
@@ -194,33 +220,39 @@ class TaskFitGate:
             )
             if self.explained:
                 self.holding = False
-        if self.gate_open and not self.holding:
-            out = xt
-        else:
-            out = np.zeros_like(np.asarray(xt, dtype=float))
-        self._out = out.tolist()
+        out = xt if (self.gate_open and not self.holding) else [0.0] * len(xt)
+        self._out = out
         return out
 
-    __call__ = step
-
-    def _measure(self, ad: TaskAdaptation, w: int, x_dot_real, force, dt: float) -> None:
-        if w == 0 or force is None:
+    def _measure(self, f: list[float], v: list[float], F: list[float], dt: float) -> None:
+        ff = vv = FF = vf = Ff = 0.0
+        for fi, vi, Fi in zip(f, v, F, strict=True):
+            ff += fi * fi
+            vv += vi * vi
+            FF += Fi * Fi
+            vf += vi * fi
+            Ff += Fi * fi
+        fmin, vmin = self.min_force, self.min_speed
+        if not (ff > 1e-12 and FF >= fmin * fmin and vv >= vmin * vmin):
             return
-        F = np.asarray(force, dtype=float)
-        v = np.asarray(x_dot_real, dtype=float)
-        f = ad.task_velocities[w]
-        nf, nF, nv = float(np.linalg.norm(f)), float(np.linalg.norm(F)), float(np.linalg.norm(v))
-        if nf < 1e-6 or nF < self.min_force or nv < self.min_speed or not math.isfinite(nF + nv):
+        if not math.isfinite(FF + vv):
             return
-        cos = float(v @ f) / (nv * nf)
-        oppose = -float(F @ f) / nf
-        a = -math.expm1(-dt / self.window) if self.window > 0 else 1.0
+        nf = math.sqrt(ff)
+        cos = vf / (math.sqrt(vv) * nf)
+        oppose = -Ff / nf
         if self._seen == 0.0:
             self._cos, self._oppose = cos, oppose
         else:
+            a = self._alpha(dt)
             self._cos += a * (cos - self._cos)
             self._oppose += a * (oppose - self._oppose)
         self._seen += dt
+
+    def _alpha(self, dt: float) -> float:
+        if dt != self._alpha_dt:
+            self._alpha_dt = dt
+            self._alpha_val = -math.expm1(-dt / self.window) if self.window > 0 else 1.0
+        return self._alpha_val
 
     @property
     def desired_velocity(self) -> np.ndarray:

@@ -15,6 +15,7 @@ HERE = Path(__file__).resolve().parent
 BASE = """duration = {duration}
 start = [0.10, -0.50, 0.18]
 task = "retreat"
+tasks = ["retreat", "reach-left", "reach-right"]
 seed_variation = true
 
 [variation]
@@ -142,7 +143,9 @@ def default_suite() -> list[tuple[str, str]]:
                 f"a person guides toward reach-left and lets go abruptly after {t} s",
                 14.0,
                 guide(release=t),
-                {"tasks": "false", "goal_error_m": "false"},
+                # nobody says where the robot should end after an abrupt let-go (finish the task it
+                # recognised, or hold): only the safety targets are checked
+                {"tasks": "false", "goal_error_m": "false", "final_error_m": "false"},
             )
         )
     add(
@@ -293,6 +296,19 @@ def default_suite() -> list[tuple[str, str]]:
                 task,
             )
         )
+    # -- a committed robot switched to a similar task ----------------------------------------------
+    switch_base = ('duration = 10.0\nstart = [0.05, -0.30, 0.38]\ntask = "reach-left"\n'
+                   'tasks = ["retreat", "reach-left", "reach-right", "{b}"]\nseed_variation = true\n\n'
+                   '[variation]\nstart = [0.02, 0.02, 0.02]\nguidance_start = 0.2\n')
+    for b, angle in (("reach-front-low", "28-36 deg"), ("reach-far-left", "38-43 deg"),
+                     ("reach-front-high", "45-55 deg")):
+        text = (f'# a robot running reach-left is guided toward {b}, whose field is {angle} away\n'
+                f'name = "switch-{b}"\ndescription = "a robot running reach-left is guided toward {b} '
+                f'({angle} away)"\nfamily = "task switch: similar tasks"\nlevel = "{angle}"\n'
+                + switch_base.format(b=b) + guide(start=1.0, goal=f'"{b}"')
+                # the first phase is cut short by the guidance on purpose: no final error there
+                + table("expect", tasks=f'["{b}"]', recognition_time_s=2.0, final_error_m="false"))
+        add((f"switch-{b}", text))
     # -- robot -------------------------------------------------------------------------------
     for ms in (8, 24, 48):
         add(

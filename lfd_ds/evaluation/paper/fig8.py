@@ -107,8 +107,9 @@ def _tasks(p: dict) -> tuple[PolarDS, PolarDS]:
     return PolarDS.pair(p["angular_speed"], p["radial_gain"], p["radius"])
 
 
-def _adaptation(p: dict, f1, f2) -> TaskAdaptation:
-    return TaskAdaptation({"f1": f1, "f2": f2}, gain=p["adaptation_gain"], initial="f2")
+def _adaptation(p: dict, f1, f2, law: str = "authors", gain: float | None = None) -> TaskAdaptation:
+    return TaskAdaptation({"f1": f1, "f2": f2}, gain=p["adaptation_gain"] if gain is None else gain,
+                          initial="f2", law=law)
 
 
 def _human(p: dict, f1, max_force: float):
@@ -118,12 +119,13 @@ def _human(p: dict, f1, max_force: float):
 _RECORD = {"beliefs": lambda c: c.task.beliefs, "task_velocity": lambda c: c.task_velocity}
 
 
-def run_proposed(p: dict) -> Rollout:
-    """The proposed controller (detector + admittance + task adaptation, eq. 12), perfect tracking."""
+def run_proposed(p: dict, law: str = "authors", gain: float | None = None) -> Rollout:
+    """The proposed controller (detector + admittance + task adaptation, eq. 12), perfect tracking;
+    ``law``/``gain`` of the task adaptation (default: the authors' law and the figure's gain)."""
     f1, f2 = _tasks(p)
     dt, M, D = p["dt"], p["admittance_mass"], p["admittance_damping"]
     det = GuidanceDetector(M, D, p["tank_size"], p["trigger"], p["dissipation"], dt, dim=2)
-    ctrl = MotionComplianceController(_adaptation(p, f1, f2), det, Admittance(M, D, dt, dim=2),
+    ctrl = MotionComplianceController(_adaptation(p, f1, f2, law, gain), det, Admittance(M, D, dt, dim=2),
                                       composition="additive")
     return rollout(ctrl, PointRobot(p["x0"], dt), _human(p, f1, p["human_max_force"]), p["duration"],
                    record=_RECORD)
@@ -200,12 +202,15 @@ def run(seed: int = 0, **params) -> FigureResult:
         "h_final": float(h[-1]),
         "admittance_speed_max_mps": float(np.max(np.linalg.norm(prop.admittance_velocity, axis=1))),
     })
+    # the velocity-matching law of lfd_ds' proposed controller (gain 100 s/m^2): the same story?
+    matching = _metrics(p, run_proposed(p, law="matching", gain=100.0))
     imp_runs = [run_impedance(p, D, F) for D, F in cases]
     impedance = {_case_name(D, F): {"damping": D, "human_max_force_N": F, **_metrics(p, r)}
                  for (D, F), r in zip(cases, imp_runs, strict=True)}
     claims = _claims(proposed, impedance, cases)
     numbers = {
         "proposed": proposed,
+        "proposed_matching_law": matching,
         "impedance": impedance,
         "adaptation_gain": float(p["adaptation_gain"]),
         "adaptation_gain_per_event_at_125Hz": float(p["adaptation_gain"]) / 125.0,

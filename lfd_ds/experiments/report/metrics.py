@@ -239,11 +239,17 @@ class SessionMetrics:
     simulated_s: float | None
     loop_wall_s: float | None
     controller_faults: dict
+    stop: dict | None = None
     targets: dict = field(default_factory=dict)
 
     @property
     def recognized(self) -> list[str]:
-        return [s.to_task for s in self.switches]
+        """The tasks switched to, in order, holds (the null DS) left out and repeats merged."""
+        out: list[str] = []
+        for s in self.switches:
+            if s.to_task not in HOLD_TASKS and (not out or out[-1] != s.to_task):
+                out.append(s.to_task)
+        return out
 
     @property
     def detection_latency_s(self) -> list:
@@ -336,6 +342,7 @@ class SessionMetrics:
             "guidance_phases": [g.to_dict() for g in self.guidance_phases],
             "autonomous_phases": [a.to_dict() for a in self.autonomous_phases],
             "controller_faults": dict(self.controller_faults),
+            "stop": self.stop,
             "targets": {k: v.to_dict() for k, v in self.targets.items()},
         }
 
@@ -422,9 +429,9 @@ def task_switches(t: np.ndarray, beliefs: np.ndarray, names) -> tuple[str, list[
 
 
 def _is_wrong(to_task: str, goal_task: str | None) -> bool:
-    if goal_task is None:
-        return to_task not in HOLD_TASKS
-    return to_task != goal_task
+    if to_task in HOLD_TASKS:                 # holding (a passive follower) is never a wrong task
+        return False
+    return goal_task is None or to_task != goal_task
 
 
 def guidance_metrics(
@@ -539,6 +546,9 @@ def check_targets(m: SessionMetrics, expect: Expectations) -> dict[str, TargetCh
     out["goal_error_m"] = _check(m.goal_error_m, "<=", expect.goal_error_m)
     out["wrong_switches"] = _check(m.wrong_switches, "<=", expect.wrong_switches)
     out["final_error_m"] = _check(m.final_error_m, "<=", expect.final_error_m)
+    if expect.recognition_time_s is not None:
+        times = [g.recognition_time_s for g in m.guidance_phases if g.goal_task is not None]
+        out["recognition_time_s"] = _check(times, "<=", expect.recognition_time_s, "never recognised")
     if expect.tasks is not None:
         out["recognized"] = TargetCheck(
             m.recognized, f"== {list(expect.tasks)}", m.recognized == list(expect.tasks)
@@ -556,8 +566,9 @@ def compute_metrics(res) -> SessionMetrics:
     # deviation from the reference run
     ref = res.reference
     if ref is not None:
-        free = ~touch & ~contact_mask(ref.person, ref.person_state)
-        dev, same, k = max_deviation(res.x, ref.x, free, int(round(TIME_TOLERANCE / dt)))
+        n = min(len(t), len(ref.t))           # a stopped run ends early
+        free = ~touch[:n] & ~contact_mask(ref.person[:n], ref.person_state[:n])
+        dev, same, k = max_deviation(res.x[:n], ref.x[:n], free, int(round(TIME_TOLERANCE / dt)))
         at = None if k is None else _r(float(t[k]), 3)
     elif not (res.trial.disturbances or res.trial.has_faults):
         dev = same = 0.0  # the run is its own reference
@@ -600,5 +611,6 @@ def compute_metrics(res) -> SessionMetrics:
         simulated_s=_r(timing.get("simulated_s"), 3),
         loop_wall_s=_r(loop, 3),
         controller_faults={k: int(v) for k, v in res.faults.items()},
+        stop=getattr(res, "stop", None),
     )
     return SessionMetrics(**{**m.__dict__, "targets": check_targets(m, sc.expect)})

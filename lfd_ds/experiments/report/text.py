@@ -13,6 +13,7 @@ LABELS = {
     "wrong_switches": "wrong switches per guidance",
     "final_error_m": "final error per autonomous phase",
     "recognized": "recognised sequence",
+    "recognition_time_s": "recognition time per guidance",
     "real_time_factor": "real-time factor",
 }
 
@@ -79,6 +80,8 @@ def session_lines(res) -> list[str]:
             err = f"final error {_mm(a.final_error_m)}" if a.task is not None else "no task"
             lines.append(f"{head}: {err} (active: {a.active_task_at_end})")
     lines.append(f"recognized (task switches in order): {' -> '.join(m.recognized) or 'none'}")
+    if m.stop:
+        lines.append(f"STOPPED at {m.stop['t_s']:.2f} s: {m.stop['reason']}")
     if m.false_detection_list:
         lines.append(
             "false detections: "

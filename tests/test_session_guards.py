@@ -1,0 +1,91 @@
+"""Each robustness guard of the proposed controller on the simulated UR5, and the same run with
+that guard switched off (the paper's method elsewhere), so each test shows what the guard buys."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from lfd_ds.experiments.controllers import controller_config
+from lfd_ds.experiments.report.text import session_lines
+from lfd_ds.experiments.scenarios import load_scenario
+from lfd_ds.experiments.session import run_session
+
+pytestmark = pytest.mark.sim
+
+PROPOSED = controller_config("proposed")
+
+
+def _run(task_models, scenario, config=PROPOSED, seed=0, reference=True):
+    _, models, tasks = task_models
+    return run_session(scenario, seed=seed, models=models, tasks=tasks, controller=config,
+                       reference=reference)
+
+
+def test_bias_estimate_removes_a_constant_offset(task_models):
+    sc = load_scenario("short").replace(name="bias", sensor={"bias": [0.0, -5.0, 3.0]})
+    on = _run(task_models, sc).metrics
+    assert on.false_detections == 0 and on.max_deviation_m <= 0.005 and on.goal_error_m[0] <= 0.02
+    assert on.passed, on.failed_targets
+    off = _run(task_models, sc, PROPOSED.replace(bias_estimate=False)).metrics
+    assert off.false_detections >= 1 and off.max_deviation_m > 0.005
+
+
+def test_bias_estimate_follows_a_drift_and_reports_its_estimate(task_models):
+    sc = load_scenario("scenarios/suites/default/sensor-drift-0.10.toml")   # 0.1 N/s for 30 s
+    res = _run(task_models, sc)
+    assert res.metrics.false_detections == 0 and res.metrics.max_deviation_m <= 0.005
+    drift = np.asarray(sc.sensor.drift)
+    # the estimate is in the trace: the drift on top of the zeroing error that the reference run
+    # (no drift, the same sensor otherwise) estimates too
+    np.testing.assert_allclose(res.bias[-1] - res.reference.bias[-1], drift * res.t[-1], atol=0.3)
+    off = _run(task_models, sc, PROPOSED.replace(bias_estimate=False)).metrics
+    assert off.false_detections >= 1
+
+
+def test_spike_filter_rejects_in_range_spikes(task_models):
+    sc = load_scenario("short").replace(name="spikes", sensor={"spike_rate": 0.10, "spike_magnitude": 280.0})
+    on = _run(task_models, sc, reference=False)
+    assert on.metrics.false_detections == 0 and on.metrics.detection_status == ["detected"]
+    assert on.faults["filter_spikes"] > 100
+    off = _run(task_models, sc, PROPOSED.replace(spike_filter=False), reference=False).metrics
+    assert off.false_detections >= 1
+
+
+def test_a_blind_sensor_stops_the_robot_and_says_so(task_models):
+    sc = load_scenario("short").replace(name="blind", sensor={"nan_rate": 1.0})
+    res = _run(task_models, sc, reference=False)
+    assert res.stop is not None and "unusable" in res.stop["reason"] and res.stop["t_s"] <= 0.15
+    assert np.abs(res.x_dot_desired).max() == 0.0                               # it never moved
+    assert any("STOPPED" in line for line in session_lines(res))
+    paper = _run(task_models, sc, controller_config("paper"), reference=False)
+    assert paper.stop is None and np.abs(paper.x_dot_desired).max() > 0.05      # runs on, blind
+
+
+def test_task_fit_gate_holds_where_a_person_leaves_the_tool(task_models):
+    sc = load_scenario("short").replace(
+        name="off-task", guidance=[{"start": 5.5, "goal": [0.0, -0.45, 0.25], "release": "goal"}],
+        expect={"tasks": []})
+    on = _run(task_models, sc).metrics
+    assert on.goal_error_m[0] <= 0.02 and on.wrong_switches == [0] and on.recognized == []
+    assert on.autonomous_phases[-1].active_task_at_end == "null"              # holding is the null task
+    off = _run(task_models, sc, PROPOSED.replace(task_fit=False)).metrics
+    assert off.goal_error_m[0] > 0.02 and off.wrong_switches[0] >= 1
+
+
+def test_matching_law_switches_a_committed_robot_to_a_similar_task(task_models):
+    sc = load_scenario("scenarios/suites/default/switch-reach-front-low.toml")
+    on = _run(task_models, sc, reference=False).metrics
+    assert on.recognition_time_s[0] is not None and on.recognition_time_s[0] <= 2.0
+    off = _run(task_models, sc, PROPOSED.replace(adaptation_law="authors", adaptation_gain=40.0),
+               reference=False).metrics
+    assert off.recognition_time_s[0] is None or off.recognition_time_s[0] > 2.0
+
+
+def test_commands_stay_within_the_limits_whatever_happens(task_models):
+    res = _run(task_models, "fig13", reference=False)
+    v = res.x_dot_desired
+    assert np.linalg.norm(v, axis=1).max() <= 0.5 + 1e-9
+    assert np.linalg.norm(np.diff(v, axis=0), axis=1).max() / res.dt <= 2.0 + 1e-6
+    assert res.metrics.passed, res.metrics.failed_targets                    # and the story still holds
+    assert res.metrics.recognized == ["reach-left", "retreat", "reach-right"]
