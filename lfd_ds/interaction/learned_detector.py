@@ -1,0 +1,313 @@
+"""A learned gate on the energy tank: ``h_eff = h * g``, ``g`` a smoothed, hysteretic ``p(guidance)``.
+
+:class:`LearnedDetector` keeps the guidance detector of Khoramshahi & Billard (2020, eqs. 4-8) as
+it is and multiplies its interaction ratio by a gate ``g`` in [0, 1] that a
+:class:`~lfd_ds.interaction.classifier.GuidanceClassifier` drives from the causal features of
+:mod:`lfd_ds.interaction.features`:
+
+* the classifier gives ``p`` every tick; the gate's target is 1 once ``p >= p_on`` has held for
+  ``confirm_time`` (a persistence rule, as in intentional-contact detectors that ask for 1 s of
+  consistent windows) and 0 as soon as ``p <= p_off`` (hysteresis: between the two the target
+  holds);
+* a contact whose features leave the *support* of the guidance seen in training for ``latch_time``
+  (for example a force that keeps rising for longer than any person's did, or swings straight
+  back) is rejected until the force has been off for ``rearm_time``: the classifier is not asked
+  about what it has never seen (see ``support_margin`` of the classifier);
+* ``g`` follows its target through first-order lags (``rise_time`` up, ``fall_time`` down), so it
+  is continuous and a single odd tick cannot open or close it;
+* ``h_eff = h * g`` is what the admittance gets (eq. 3 with ``h_eff`` for ``h``), and what the task
+  adaptation and the rest of the controller see as h.
+
+Why stability and passivity still hold (Appendix A.2-A.3 of the paper): ``0 <= g <= 1``, so
+``0 <= h_eff <= h <= 1`` at every tick, whatever the classifier outputs (a non-finite ``p`` cannot
+occur: the features are finite and the network's output is clipped). The admittance law (eq. 3)
+and the tank (eqs. 4-8) are unchanged; only the signal that plays the role of h is smaller.
+
+* With the additive composition the proposed controller uses (eq. 39), the storage
+  ``W = 1/2 x'^T M_a x' + d_a V(x)`` obeys eq. 40,
+  ``dW/dt = h F_e^T x' - x'^T (d_a I - M_a f'(x)) x' + d_a x'^T f~(x)``, which has no ``dh/dt``
+  term: it holds for any signal in [0, 1] and any way it varies in time. So with ``h_eff`` for h the
+  stability condition is the paper's (``d_a > lambda_max(M_a f'(x))``, a small non-conservative
+  part), and the only port through which the person exchanges energy is ``h_eff F_e^T x'``, a
+  fraction of the one the tank alone would open. At ``h_eff = 0`` the robot is the stiff leader
+  of eq. 36; at ``h_eff = 1`` the passive admittance of eq. 38.
+* With the scaled composition (eq. 1), eq. 35's transition term ``-dh/dt x_t^T M_a x'`` appears as
+  for the tank; the gate's first-order lag bounds ``|dg/dt| <= 1 / min(rise_time, fall_time)``, so
+  the extra energy injected by a gate transition is bounded, as the paper notes for h.
+* The gate is a multiplier on the *input* of the admittance, never a force or a velocity of its
+  own: with ``h_eff = 0`` the admittance decays (``x_a' -> 0``) and the robot follows its DS.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from lfd_ds.errors import ConfigError
+from lfd_ds.interaction.classifier import GuidanceClassifier
+from lfd_ds.interaction.detector import GuidanceDetector
+from lfd_ds.interaction.features import GuidanceFeatures
+
+__all__ = ["LearnedDetector", "gate_step", "replay_gate", "TANK_FEATURES", "MOTION_FEATURES"]
+
+#: Features that depend on the tank's parameters, and on the robot's motion.
+TANK_FEATURES = ("h", "energy", "power")
+MOTION_FEATURES = ("coupling", "speed", "answer")
+
+
+def gate_step(
+    g: float,
+    target: float,
+    held: float,
+    outside: float,
+    p: float,
+    supported: bool,
+    quiet: float,
+    dt: float,
+    *,
+    p_on: float,
+    p_off: float,
+    a_up: float,
+    a_down: float,
+    confirm: float = 0.0,
+    rearm: float = 0.6,
+    latch: float = 0.1,
+) -> tuple[float, float, float, float]:
+    """One step of the gate (pure): returns ``(g, target, held, outside)``.
+
+    ``held`` is how long ``p >= p_on`` has held (s); the target opens once it reaches ``confirm``
+    and closes once ``p <= p_off``. ``outside`` is how long this contact has stayed outside the
+    classifier's support (``supported`` False while the force is on, ``quiet == 0``; s). Once it
+    reaches ``latch`` the contact is rejected (``p`` taken as 0) until the force has been off for
+    ``rearm`` seconds (``quiet``, s); a shorter excursion (a residual spike) is forgotten.
+    """
+    if quiet >= rearm:
+        outside = 0.0
+    elif outside < latch:
+        outside = outside + dt if (not supported and quiet == 0.0) else 0.0
+    if outside >= latch - 1e-12:
+        p = 0.0
+    held = held + dt if p >= p_on else 0.0
+    if p >= p_on and held >= confirm - 1e-12:
+        target = 1.0
+    elif p <= p_off:
+        target = 0.0
+    a = a_up if target > g else a_down
+    g = g + a * (target - g)
+    return (0.0 if g < 0.0 else (1.0 if g > 1.0 else g)), target, held, outside
+
+
+def replay_gate(
+    h: np.ndarray,
+    p: np.ndarray,
+    supported: np.ndarray,
+    quiet: np.ndarray,
+    dt: float,
+    *,
+    p_on: float,
+    p_off: float,
+    rise_time: float,
+    fall_time: float,
+    confirm_time: float = 0.0,
+    rearm_time: float = 0.6,
+    latch_time: float = 0.1,
+) -> np.ndarray:
+    """``h_eff`` of a :class:`LearnedDetector` replayed from the tank's ``h``, the classifier's ``p``
+    and support test, and the features' quiet time of every tick (the same :func:`gate_step`)."""
+    a_up, a_down = -math.expm1(-dt / rise_time), -math.expm1(-dt / fall_time)
+    g, target, held, outside = 0.0, 0.0, 0.0, 0.0
+    out = np.empty(len(p))
+    for k, (pk, sk, qk) in enumerate(
+        zip(np.asarray(p).tolist(), np.asarray(supported).tolist(), np.asarray(quiet).tolist(), strict=True)
+    ):
+        g, target, held, outside = gate_step(
+            g,
+            target,
+            held,
+            outside,
+            pk,
+            sk,
+            qk,
+            dt,
+            p_on=p_on,
+            p_off=p_off,
+            a_up=a_up,
+            a_down=a_down,
+            confirm=confirm_time,
+            rearm=rearm_time,
+            latch=latch_time,
+        )
+        out[k] = h[k] * g
+    return out
+
+
+class LearnedDetector:
+    """The tank of :class:`~lfd_ds.interaction.detector.GuidanceDetector` gated by a classifier.
+
+    Parameters
+    ----------
+    tank : GuidanceDetector
+    classifier : GuidanceClassifier
+    p_on, p_off : float
+        Hysteresis thresholds of ``p(guidance)``, ``0 <= p_off < p_on <= 1``.
+    rise_time, fall_time : float
+        Time constants of the gate (s).
+    confirm_time : float
+        How long ``p >= p_on`` must hold before the gate opens (s).
+    rearm_time : float
+        How long the force must be off before a rejected contact may be judged again (s).
+    latch_time : float
+        How long a contact must stay outside the support to be rejected (s).
+
+    Notes
+    -----
+    The controller passes the robot's measured velocity with :meth:`set_motion` before each
+    :meth:`step` (``uses_motion``); without it the motion features are zero.
+    """
+
+    uses_motion = True
+
+    def __init__(
+        self,
+        tank: GuidanceDetector,
+        classifier: GuidanceClassifier,
+        *,
+        p_on: float = 0.6,
+        p_off: float = 0.4,
+        rise_time: float = 0.1,
+        fall_time: float = 0.1,
+        confirm_time: float = 0.0,
+        rearm_time: float = 0.6,
+        latch_time: float = 0.1,
+    ):
+        if not isinstance(tank, GuidanceDetector):
+            raise ConfigError(f"tank: expected a GuidanceDetector, found {type(tank).__name__}")
+        if not hasattr(classifier, "classify"):
+            raise ConfigError(
+                f"classifier: expected a fitted GuidanceClassifier, found {type(classifier).__name__}"
+            )
+        if not 0.0 <= p_off < p_on <= 1.0:
+            raise ConfigError(f"p_on, p_off: expected 0 <= p_off < p_on <= 1, found {p_on!r}, {p_off!r}")
+        for name, v in (("rise_time", rise_time), ("fall_time", fall_time)):
+            if not (math.isfinite(v) and v > 0):
+                raise ConfigError(f"{name}: expected a positive time (s), found {v!r}")
+        for name, v in (
+            ("confirm_time", confirm_time),
+            ("rearm_time", rearm_time),
+            ("latch_time", latch_time),
+        ):
+            if not (math.isfinite(v) and v >= 0):
+                raise ConfigError(f"{name}: expected a time >= 0 (s), found {v!r}")
+        self.confirm_time = float(confirm_time)
+        self.rearm_time = float(rearm_time)
+        self.latch_time = float(latch_time)
+        self.tank = tank
+        self.classifier = classifier
+        self.p_on, self.p_off = float(p_on), float(p_off)
+        self.rise_time, self.fall_time = float(rise_time), float(fall_time)
+        self._a_up = -math.expm1(-tank.dt / self.rise_time)
+        self._a_down = -math.expm1(-tank.dt / self.fall_time)
+        self.features = GuidanceFeatures(tank.dt, tank.dim)
+        self._v = [0.0] * tank.dim
+        self.reset()
+
+    # -- the detector interface ----------------------------------------------------------------
+    @property
+    def dim(self) -> int:
+        return self.tank.dim
+
+    @property
+    def dt(self) -> float:
+        return self.tank.dt
+
+    def reset(self) -> None:
+        self.tank.reset()
+        self.features.reset()
+        self.g = 0.0
+        self._target = 0.0
+        self._held = 0.0
+        self._outside = 0.0
+        self.p = 0.0
+        self._h = 0.0
+
+    def set_motion(self, velocity: Sequence[float]) -> None:
+        """The robot's measured velocity (m/s) of this tick, for the motion features."""
+        self._v = velocity
+
+    def _step_list(self, force: list[float]) -> float:
+        tank = self.tank
+        h = tank._step_list(force)
+        feats = self.features
+        vals = feats.update(tank._f, self._v, h, tank.energy, tank.input_power)
+        self.p, supported = self.classifier.classify(vals)
+        self.g, self._target, self._held, self._outside = gate_step(
+            self.g,
+            self._target,
+            self._held,
+            self._outside,
+            self.p,
+            supported,
+            feats.quiet,
+            tank.dt,
+            p_on=self.p_on,
+            p_off=self.p_off,
+            a_up=self._a_up,
+            a_down=self._a_down,
+            confirm=self.confirm_time,
+            rearm=self.rearm_time,
+            latch=self.latch_time,
+        )
+        self._h = h * self.g
+        return self._h
+
+    def step(self, force) -> float:
+        """One sample: the gated ratio ``h_eff``."""
+        f = [float(a) for a in np.asarray(force, dtype=float).reshape(-1)]
+        return self._step_list(f)
+
+    @property
+    def latched(self) -> bool:
+        """Whether the current contact is rejected for leaving the classifier's support."""
+        return self._outside >= self.latch_time - 1e-12
+
+    @property
+    def h(self) -> float:
+        """``h_eff = h * g``."""
+        return self._h
+
+    @property
+    def tank_h(self) -> float:
+        """The tank's own h."""
+        return self.tank.h
+
+    @property
+    def energy(self) -> float:
+        return self.tank.energy
+
+    @property
+    def input_power(self) -> float:
+        return self.tank.input_power
+
+    @property
+    def _f(self) -> list[float]:
+        return self.tank._f
+
+    @property
+    def force(self) -> np.ndarray:
+        return self.tank.force
+
+    @property
+    def human_force(self) -> np.ndarray:
+        return self._h * np.asarray(self.tank.force)
+
+    @property
+    def faults(self) -> int:
+        return self.tank.faults
+
+    def __repr__(self) -> str:
+        return (
+            f"LearnedDetector(tank={self.tank!r}, p_on={self.p_on}, p_off={self.p_off}, "
+            f"confirm_time={self.confirm_time})"
+        )

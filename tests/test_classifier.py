@@ -1,0 +1,290 @@
+"""The learned guidance gate: features, the classifier and its file, h_eff in [0, 1], log tuning."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from lfd_ds.data.wrench_logs import load_wrench_log
+from lfd_ds.errors import ConfigError, DataError, ModelFileError
+from lfd_ds.interaction.classifier import GuidanceClassifier, load_classifier
+from lfd_ds.interaction.detector import GuidanceDetector
+from lfd_ds.interaction.features import N_FEATURES, GuidanceFeatures
+from lfd_ds.interaction.learned_detector import LearnedDetector, gate_step
+from lfd_ds.interaction.log_tuning import tune_from_logs
+
+DT = 0.008
+TANK = dict(
+    mass=2.0,
+    damping=2.0,
+    tank_size=2.0,
+    trigger=1.0,
+    dissipation=2.0,
+    max_acceleration=10.0,
+    max_velocity=2.0,
+    max_force=300.0,
+)
+
+
+def _push(T=600, force=15.0, start=100, ramp=0.25):
+    t = np.arange(T) * DT
+    env = np.clip((t - start * DT) / ramp, 0, 1)
+    return np.stack([force * env, 0.3 * force * env, np.zeros(T)], axis=1)
+
+
+def _wobble(T=600, amp=8.0, hz=0.3):
+    t = np.arange(T) * DT
+    return np.stack([amp * np.sin(2 * np.pi * hz * t), np.zeros(T), np.zeros(T)], axis=1)
+
+
+def _features(F, V=None):
+    feat, det = GuidanceFeatures(DT), GuidanceDetector(dt=DT, dim=3, **TANK)
+    V = np.zeros_like(F) if V is None else V
+    out = []
+    for f, v in zip(F.tolist(), V.tolist(), strict=True):
+        h = det._step_list(f)
+        out.append(list(feat.update(det._f, v, h, det.energy, det.input_power)))
+    return np.array(out)
+
+
+def _dataset(seed=0):
+    rng = np.random.default_rng(seed)
+    X, y = [], []
+    for _ in range(6):
+        F = _push(force=rng.uniform(6, 20)) + rng.normal(0, 0.5, (600, 3))
+        V = np.zeros_like(F)
+        V[150:, 0] = 0.1  # the robot yields to the hand
+        X.append(_features(F, V))
+        y.append((np.arange(600) >= 100).astype(int))
+        W = _wobble(amp=rng.uniform(6, 10), hz=rng.uniform(0.8, 1.5)) + rng.normal(0, 0.5, (600, 3))
+        X.append(_features(W))
+        y.append(np.zeros(600, dtype=int))
+    return np.concatenate(X), np.concatenate(y)
+
+
+@pytest.fixture(scope="module")
+def fitted():
+    X, y = _dataset()
+    return GuidanceClassifier(hidden=8, random_state=0).fit(X, y), X, y
+
+
+@pytest.fixture(scope="module")
+def fitted_without_support():
+    X, y = _dataset()
+    return GuidanceClassifier(hidden=8, random_state=0, support_margin=None).fit(X, y)
+
+
+def test_features_are_finite_causal_and_tell_the_shapes_apart():
+    F = _push() + np.random.default_rng(0).normal(0, 0.5, (600, 3))
+    X = _features(F)
+    assert X.shape == (600, N_FEATURES) and np.all(np.isfinite(X))
+    X2 = _features(np.concatenate([F[:300], -F[300:]]))
+    np.testing.assert_array_equal(X[:300], X2[:300])  # causal: the future does not matter
+    Xw = _features(_wobble())
+    assert (
+        X[-1, 6] == pytest.approx(3.0) and Xw[:, 6].max() < 2.0
+    )  # persistence: a push holds, a wobble reverses
+
+
+def test_classifier_learns_and_clones(fitted):
+    from sklearn.base import clone
+
+    clf, X, y = fitted
+    assert np.mean(clf.predict(X) == y) > 0.9
+    p = clf.predict_proba(X[:5])
+    assert p.shape == (5, 2) and np.allclose(p.sum(axis=1), 1.0)
+    assert clf.probability(X[0]) == pytest.approx(p[0, 1])
+    c = clone(clf)
+    assert c.get_params() == clf.get_params() and not hasattr(c, "layers_")
+    with pytest.raises(DataError):
+        GuidanceClassifier().fit(X[:, :3], y)
+    with pytest.raises(ConfigError, match="features"):
+        GuidanceClassifier(features=("force_slow", "no such feature")).fit(X, y)
+    only = GuidanceClassifier(hidden=0, features=("force_slow", "persistence")).fit(X, y)
+    assert only.mean_.shape == (2,) and only.predict_proba(X[:3]).shape == (3, 2)
+
+
+def test_file_round_trip_and_tampering(fitted, tmp_path):
+    clf, X, _ = fitted
+    path = clf.save(tmp_path / "g.json")
+    again = load_classifier(path)
+    np.testing.assert_allclose(again.predict_proba(X[:50]), clf.predict_proba(X[:50]), rtol=0, atol=1e-12)
+    doc = json.loads(path.read_text())
+    doc["layers"][0]["b"][0] += 1.0  # edited
+    (tmp_path / "t.json").write_text(json.dumps(doc))
+    with pytest.raises(ModelFileError, match="hash"):
+        load_classifier(tmp_path / "t.json")
+    (tmp_path / "cut.json").write_text(path.read_text()[:100])
+    with pytest.raises(ModelFileError, match="JSON"):
+        load_classifier(tmp_path / "cut.json")
+    doc = json.loads(path.read_text())
+    doc["support"]["high"][0] = -1.0  # a narrower support: edited
+    (tmp_path / "s.json").write_text(json.dumps(doc))
+    with pytest.raises(ModelFileError, match="hash"):
+        load_classifier(tmp_path / "s.json")
+    doc = json.loads(path.read_text())
+    doc["format"] = "something.else"
+    (tmp_path / "f.json").write_text(json.dumps(doc))
+    with pytest.raises(ModelFileError, match="format"):
+        load_classifier(tmp_path / "f.json")
+    with pytest.raises(ModelFileError, match="not found"):
+        load_classifier(tmp_path / "none.json")
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    forces=st.lists(
+        st.lists(
+            st.one_of(st.floats(-400, 400), st.just(math.nan), st.just(math.inf)), min_size=3, max_size=3
+        ),
+        min_size=1,
+        max_size=80,
+    ),
+    speeds=st.floats(-2, 2),
+)
+def test_h_eff_stays_in_the_unit_interval_under_any_input(fitted, forces, speeds):
+    clf = fitted[0]
+    det = LearnedDetector(GuidanceDetector(dt=DT, dim=3, **TANK), clf)
+    for f in forces:
+        det.set_motion([speeds, 0.0, 0.0])
+        h = det.step(f)
+        assert 0.0 <= h <= 1.0 and h <= det.tank_h + 1e-12 and 0.0 <= det.g <= 1.0
+        assert math.isfinite(det.p)
+
+
+def _gate(g, target, held, outside, p, supported=True, quiet=0.0, confirm=0.0):
+    return gate_step(
+        g,
+        target,
+        held,
+        outside,
+        p,
+        supported,
+        quiet,
+        DT,
+        p_on=0.6,
+        p_off=0.4,
+        a_up=0.1,
+        a_down=0.1,
+        confirm=confirm,
+        rearm=0.6,
+        latch=2 * DT,
+    )
+
+
+def test_the_gate_has_hysteresis_confirmation_and_a_latch():
+    st = (0.0, 0.0, 0.0, 0.0)
+    st = _gate(*st, 0.5)
+    assert st[:2] == (0.0, 0.0)  # between the thresholds: holds
+    for _ in range(50):
+        st = _gate(*st, 0.7)
+    assert st[1] == 1.0 and st[0] > 0.99
+    st = _gate(*st, 0.5)
+    assert st[1] == 1.0  # still holds on
+    # confirmation: p must hold for 0.2 s (25 ticks) before the target opens
+    st = (0.0, 0.0, 0.0, 0.0)
+    for k in range(24):
+        st = _gate(*st, 0.9, confirm=0.2)
+        assert st[1] == 0.0, k
+    st = _gate(*st, 0.9, confirm=0.2)
+    assert st[1] == 1.0
+    # one tick outside the support is forgotten; two latch the contact until the force was off 0.6 s
+    st = _gate(*st, 0.9, supported=False)
+    st = _gate(*st, 0.9, supported=True)
+    assert st[3] == 0.0 and st[1] == 1.0
+    st = _gate(*_gate(*st, 0.9, supported=False), 0.9, supported=False)
+    assert st[3] >= 2 * DT - 1e-12 and st[1] == 0.0
+    st = _gate(*st, 0.9, supported=True, quiet=0.0)
+    assert st[1] == 0.0  # back in the support: still rejected
+    st = _gate(*st, 0.9, supported=True, quiet=0.61)
+    assert st[3] == 0.0 and st[1] == 1.0  # re-armed by a rest
+    with pytest.raises(ConfigError):
+        LearnedDetector(GuidanceDetector(dt=DT, dim=3, **TANK), GuidanceClassifier(), p_on=0.3, p_off=0.5)
+
+
+def _h_eff(clf, F, **gate):
+    det = LearnedDetector(GuidanceDetector(dt=DT, dim=3, **TANK), clf, **gate)
+    return np.array([det.step(f) for f in F])
+
+
+def test_a_family_left_out_of_training_is_still_rejected(fitted, fitted_without_support):
+    """Trained on pushes and 0.8-1.5 Hz wobble only, the detector rejects slow wobble it never saw:
+    a 0.2 Hz one keeps rising for longer than any push did, and every swing of a 0.3 Hz one after
+    the first reverses straight back; both leave the support of the pushes. Without the support
+    test the same network lets them through; pushes pass either way."""
+    rng = np.random.default_rng(9)
+    slow = _wobble(T=2000, amp=10.0, hz=0.2) + rng.normal(0, 0.5, (2000, 3))
+    mid = _wobble(T=2000, amp=8.0, hz=0.3) + rng.normal(0, 0.5, (2000, 3))
+    push = _push(T=600, force=7.0) + rng.normal(0, 0.5, (600, 3))
+    first_swing = int(1.0 / (2 * 0.3) / DT)  # the first half period of the 0.3 Hz wobble
+    assert _h_eff(fitted[0], slow, confirm_time=0.2).max() < 0.5
+    assert _h_eff(fitted[0], mid, confirm_time=0.2)[first_swing + 25 :].max() < 0.5
+    assert _h_eff(fitted_without_support, slow, confirm_time=0.2).max() >= 0.5
+    assert _h_eff(fitted_without_support, mid, confirm_time=0.2)[first_swing + 25 :].max() >= 0.5
+    for clf in (fitted[0], fitted_without_support):
+        assert _h_eff(clf, push, confirm_time=0.2).max() >= 0.5
+
+
+def test_wrench_logs_in_three_formats(tmp_path):
+    t = np.arange(100) * 0.01
+    F = np.stack([np.sin(t), t, -t], axis=1)
+    np.savez(tmp_path / "a.npz", t=t, wrench=np.concatenate([F, np.zeros_like(F)], axis=1))
+    (tmp_path / "b.csv").write_text(
+        "t,fx,fy,fz,tx\n" + "\n".join(f"{a},{b},{c},{d},0" for a, (b, c, d) in zip(t, F, strict=True))
+    )
+    for name in ("a.npz", "b.csv"):
+        log = load_wrench_log(tmp_path / name)
+        np.testing.assert_allclose(log.force, F) and np.testing.assert_allclose(log.t, t)
+    assert load_wrench_log(tmp_path / "a.npz").resampled(0.02).shape == (50, 3)
+    (tmp_path / "c.csv").write_text("time,x\n1,2\n")
+    with pytest.raises(DataError, match="header"):
+        load_wrench_log(tmp_path / "c.csv")
+    np.savez(tmp_path / "d.npz", t=t[::-1], force=F)
+    with pytest.raises(DataError, match="increasing"):
+        load_wrench_log(tmp_path / "d.npz")
+
+
+def test_tuning_from_logs_meets_the_delay_with_the_largest_margin():
+    guidance = [_push(T=500, force=f) for f in (6.0, 10.0, 15.0)]
+    disturbances = [_wobble(T=800, amp=2.0, hz=0.5), np.tile([1.5, 0.0, 0.0], (800, 1))]
+    res = tune_from_logs(guidance, disturbances, DT, delay=1.0)
+    assert res.met and res.worst_delay_s <= 1.0 and res.margin > 0.0
+    assert res.predicted_delay_s is not None and res.candidates > 10
+    fast = tune_from_logs(guidance, disturbances, DT, delay=0.5)
+    assert fast.trigger <= res.trigger or not fast.met  # a shorter wanted delay: a smaller tank
+    with pytest.raises(DataError):
+        tune_from_logs([], [], DT, delay=1.0)
+
+
+def test_tuning_with_a_classifier_chooses_tank_and_gate_together(fitted):
+    noise = np.random.default_rng(1).normal(0, 0.5, (500, 3))
+    guidance = [_push(T=500, force=f) + noise for f in (7.0, 12.0)]
+    shove = _push(T=300, force=30.0) * (np.arange(300) < 140)[:, None]
+    disturbances = [_wobble(T=800, amp=8.0, hz=1.0), shove]
+    res = tune_from_logs(guidance, disturbances, DT, delay=1.5, classifier=fitted[0],
+                         triggers=(0.25, 0.5, 1.0), dissipations=(1.0, 2.0), p_ons=(0.5, 0.7),
+                         confirm_times=(0.0, 0.2))
+    assert res.p_on in (0.5, 0.7) and res.confirm_time in (0.0, 0.2)
+    assert res.gated_tank["trigger"] in (0.25, 0.5, 1.0)
+    assert res.gated_met and max(res.gated_delays_s) <= 1.5
+    assert len(res.gated_margins) == 2
+
+
+def test_logs_round_trip_with_their_labels(tmp_path):
+    from lfd_ds.experiments.detection import load_logs, save_logs
+
+    tr = {"scenario": "s", "family": "people: weak", "seed": 3, "dt": DT,
+          "force": _push(T=50).astype(np.float32), "velocity": np.zeros((50, 3), np.float32),
+          "contact": np.arange(50) > 10}
+    assert save_logs([tr], tmp_path) == {"guidance": 1, "disturbances": 0}
+    (back,) = load_logs(tmp_path)
+    assert back["family"] == "people: weak" and back["seed"] == 3 and back["dt"] == pytest.approx(DT)
+    np.testing.assert_array_equal(back["contact"], tr["contact"])
+    np.testing.assert_allclose(back["force"], tr["force"])
+    with pytest.raises(DataError):
+        load_logs(tmp_path / "empty")
