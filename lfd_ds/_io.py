@@ -145,7 +145,7 @@ def repo_root() -> Path:
 
 
 def data_dir(name: str) -> Path:
-    """Locate a shipped data folder (``"tasks"``, ``"demos"`` or ``"scenarios"``).
+    """Locate a shipped data folder (``"tasks"``, ``"demos"``, ``"scenarios"`` or ``"classifier"``).
 
     Wheels carry copies under ``lfd_ds/_data/<name>``; a source checkout or an editable
     install uses ``<checkout>/<name>``. The environment variable ``LFD_DS_<NAME>_DIR``

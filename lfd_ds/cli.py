@@ -29,6 +29,8 @@ COMMANDS: dict[str, str] = {
     "plot": "lfd_ds.commands.plot",
     "session": "lfd_ds.commands.session",
     "campaign": "lfd_ds.commands.campaign",
+    "classifier": "lfd_ds.commands.classifier",
+    "tune": "lfd_ds.commands.tune",
     "paper": "lfd_ds.commands.paper",
     "bench": "lfd_ds.commands.bench",
 }

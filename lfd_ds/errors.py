@@ -17,6 +17,7 @@ __all__ = [
     "StabilityError",
     "ModelFileError",
     "MissingExtraError",
+    "RobotError",
 ]
 
 
@@ -69,6 +70,23 @@ class ModelFileError(LfdDsError, ValueError):
 
 class MissingExtraError(LfdDsError, ImportError):
     """An optional dependency is not installed."""
+
+
+class RobotError(LfdDsError, RuntimeError):
+    """A robot could not be reached, refused to start, or stopped on a fault.
+
+    Parameters
+    ----------
+    message : str
+        What happened, what was expected and what was found.
+    status : str, optional
+        The :class:`~lfd_ds.robots.base.RobotStatus` value of the robot when it is known
+        (``"protective-stop"``, ``"disconnected"``, ...).
+    """
+
+    def __init__(self, message: str, status: str | None = None):
+        self.status = status
+        super().__init__(message)
 
 
 def require(module: str, extra: str):

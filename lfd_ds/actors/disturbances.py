@@ -11,7 +11,9 @@ part of the F/T sensor model (:class:`~lfd_ds.robots.ft_sensor.FTSensorModel`) a
 
 They act on the simulated UR5 only through :meth:`~lfd_ds.robots.ur5.UR5Sim.apply_external_force`
 (a callable evaluated every physics step, so a 10 ms impact is simulated exactly); the controller
-feels them through the wrist F/T sensor and nothing else.
+feels them through the wrist F/T sensor and nothing else. The same items can also be read as
+moments about the TCP (N m instead of N: a knock on a lever, a cable twisting the tool), summed
+by a second schedule; :class:`WrenchMixer` then gives the simulator the whole wrench.
 """
 
 from __future__ import annotations
@@ -27,7 +29,8 @@ import numpy as np
 from lfd_ds._vec3 import point3, unit3
 from lfd_ds.errors import ConfigError
 
-__all__ = ["Impact", "Shove", "Vibration", "Wobble", "ForceNoise", "DisturbanceSchedule", "ForceMixer"]
+__all__ = ["Impact", "Shove", "Vibration", "Wobble", "ForceNoise", "DisturbanceSchedule", "ForceMixer",
+           "WrenchMixer"]
 
 
 def _direction(name: str, value) -> tuple[float, float, float]:
@@ -404,4 +407,48 @@ class ForceMixer:
         out = (self._sum[0] / n, self._sum[1] / n, self._sum[2] / n)
         self._sum = [0.0, 0.0, 0.0]
         self._n = 0
+        return out
+
+
+class WrenchMixer(ForceMixer):
+    """The external wrench on the TCP: the hand's force and moment (held over a control period)
+    plus the force and the torque disturbances.
+
+    A 6-value :class:`ForceMixer` for :meth:`~lfd_ds.robots.ur5.UR5Sim.apply_external_force`:
+    force (N), then moment about the TCP (N m), base frame. :meth:`take_mean_torque` returns the
+    mean torque disturbance since the last call.
+
+    Parameters
+    ----------
+    disturbances : DisturbanceSchedule
+        Forces (N).
+    torques : DisturbanceSchedule
+        The same kinds of items read as moments (N m).
+    """
+
+    def __init__(self, disturbances: DisturbanceSchedule, torques: DisturbanceSchedule):
+        super().__init__(disturbances)
+        self.torques = torques
+        self.hand_torque = (0.0, 0.0, 0.0)
+        self._tsum = [0.0, 0.0, 0.0]
+        self._tn = 0
+
+    def __call__(self, t: float) -> tuple[float, ...]:
+        f = ForceMixer.__call__(self, t)
+        h = self.hand_torque
+        self._tn += 1
+        if self.torques.items:
+            d = self.torques(t)
+            s = self._tsum
+            s[0] += d[0]
+            s[1] += d[1]
+            s[2] += d[2]
+            return f[0], f[1], f[2], h[0] + d[0], h[1] + d[1], h[2] + d[2]
+        return f[0], f[1], f[2], h[0], h[1], h[2]
+
+    def take_mean_torque(self) -> tuple[float, float, float]:
+        n = self._tn or 1
+        out = (self._tsum[0] / n, self._tsum[1] / n, self._tsum[2] / n)
+        self._tsum = [0.0, 0.0, 0.0]
+        self._tn = 0
         return out

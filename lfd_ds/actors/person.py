@@ -270,7 +270,8 @@ class SimulatedPerson:
     params : PersonParams, optional
     release : {"recognised", "impatient", "goal"} or float
         How the person lets go (:data:`RELEASES`); a number: abruptly (over 50 ms), that many
-        seconds after the first contact, and for good.
+        seconds after the first contact (or on the goal, if sooner), and for good; such a person
+        does not give up after ``give_up_after``.
 
     Attributes
     ----------
@@ -511,12 +512,18 @@ class SimulatedPerson:
         if self._takeover.update(moving and light and hands_over, dt) >= p.takeover_time:
             self._release(t, "impatient" if self._impatient_now else "takeover")
             return
-        if self._ongoal.update(math.dist(self.goal, x) < p.goal_radius, dt) >= p.takeover_time:
+        if self._ongoal.update(self._on_goal(x), dt) >= p.takeover_time:
             self._release(t, "on-goal")
             return
-        if self.first_contact is not None and t - self.first_contact >= p.give_up_after:
+        # a person told when to let go (release = seconds) holds on until then, however long
+        if (self.release_after is None and self.first_contact is not None
+                and t - self.first_contact >= p.give_up_after):
             self._release(t, "tired")
             self.engagements = p.max_engagements            # no re-engagement after giving up
+
+    def _on_goal(self, x) -> bool:
+        """Whether the tool is where the person wants it (a person who also turns it checks that too)."""
+        return math.dist(self.goal, x) < self.params.goal_radius
 
     def _watch(self, t: float, x, v, dt: float) -> None:
         p = self.params

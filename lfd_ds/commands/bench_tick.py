@@ -21,11 +21,18 @@ import numpy as np
 from lfd_ds._io import write_json
 from lfd_ds.ds.analytic import LinearDS
 from lfd_ds.errors import ConfigError
+from lfd_ds.experiments.controllers import (
+    LEARNED_GATE,
+    LEARNED_TANK,
+    cached_classifier,
+    default_classifier_path,
+)
 from lfd_ds.interaction.adaptation import TaskAdaptation
 from lfd_ds.interaction.admittance import Admittance
 from lfd_ds.interaction.bias import BiasEstimator
 from lfd_ds.interaction.controller import MotionComplianceController
 from lfd_ds.interaction.detector import GuidanceDetector
+from lfd_ds.interaction.learned_detector import LearnedDetector
 from lfd_ds.interaction.limits import CommandLimits
 from lfd_ds.interaction.task_fit import TaskFitGate
 from lfd_ds.interaction.wrench_filter import SpikeFilter
@@ -38,6 +45,8 @@ EXAMPLES = """\
 """
 
 TARGET_US = 20.0
+#: Median target of the controller step with the learned guidance gate (us).
+LEARNED_TARGET_US = 50.0
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -68,16 +77,17 @@ def _cases(dim: int):
         return MotionComplianceController(LinearDS(A, max_speed=0.5), detector(),
                                           Admittance(6.0, 60.0, dt, dim=dim, **adm), max_speed=1.5)
 
-    def guarded(task):
+    def guarded(task, det=None):
         box = ([-1.0] * dim, [1.0] * dim)
-        return MotionComplianceController(task, detector(), Admittance(6.0, 60.0, dt, dim=dim), max_speed=0.5,
+        return MotionComplianceController(task, det or detector(), Admittance(6.0, 60.0, dt, dim=dim),
+                                          max_speed=0.5,
                                           wrench_filter=SpikeFilter(dim, dt), bias=BiasEstimator(dim, dt),
                                           limits=CommandLimits(0.5, 2.0, box))
 
     attractors = [np.full(dim, a) for a in (0.0, 0.3, -0.3)]
     tasks = {f"t{i}": LinearDS(A, attractor=a, max_speed=0.5) for i, a in enumerate(attractors)}
 
-    return {
+    cases = {
         "detector_step": ("GuidanceDetector.step", detector()),
         "controller_step": ("MotionComplianceController.step (additive, linear DS, speed limits)",
                             controller()),
@@ -96,6 +106,13 @@ def _cases(dim: int):
             "... and the task-fit gate over a matching-law adaptation of 3 linear DS (the session's shape)",
             guarded(TaskFitGate(TaskAdaptation(tasks, initial="t0", gain=100.0, law="matching")))),
     }
+    if dim == 3 and default_classifier_path().is_file():
+        learned = LearnedDetector(GuidanceDetector(dt=dt, dim=3, **LEARNED_TANK),
+                                  cached_classifier(default_classifier_path()), **LEARNED_GATE)
+        cases["controller_step_learned"] = (
+            "... the guards and the learned gate (features, classifier, gate) on the guidance detector",
+            guarded(LinearDS(A, max_speed=0.5), learned))
+    return cases
 
 
 def measure(steps: int = 20000, warmup: int = 2000, dim: int = 3, seed: int = 0) -> dict:
@@ -141,6 +158,9 @@ def measure(steps: int = 20000, warmup: int = 2000, dim: int = 3, seed: int = 0)
         "target_median_us": TARGET_US,
         "target_met": all(results[k]["median_us"] <= TARGET_US
                           for k in ("controller_step", "controller_step_guards")),
+        "learned_target_median_us": LEARNED_TARGET_US,
+        "learned_target_met": (results["controller_step_learned"]["median_us"] <= LEARNED_TARGET_US
+                               if "controller_step_learned" in results else None),
         "machine": {"python": platform.python_version(), "implementation": platform.python_implementation(),
                     "numpy": np.__version__, "cpus": os.cpu_count(), "platform": platform.platform(),
                     "load_average_1min": os.getloadavg()[0] if hasattr(os, "getloadavg") else None},
@@ -161,9 +181,12 @@ def run(args: argparse.Namespace) -> int:
     print(f"timer overhead {out['timer_overhead_us']:.3f} us per call (included above)")
     verdict = "met" if out["target_met"] else "MISSED"
     print(f"target: controller step median <= {TARGET_US:g} us, with and without the guards: {verdict}")
+    if out["learned_target_met"] is not None:
+        print(f"target: controller step with the learned gate median <= {LEARNED_TARGET_US:g} us: "
+              f"{'met' if out['learned_target_met'] else 'MISSED'}")
     if args.json:
         write_json(args.json, out)
-    if args.strict and not out["target_met"]:
+    if args.strict and not (out["target_met"] and out["learned_target_met"] is not False):
         return 3
     return 0
 

@@ -17,7 +17,7 @@ from lfd_ds.experiments.campaign import (
     run_campaign,
     shipped_suites,
 )
-from lfd_ds.experiments.controllers import CONTROLLERS
+from lfd_ds.experiments.controllers import CONTROLLERS, DEFAULT_DETECTOR, DETECTOR_KINDS, with_detector
 from lfd_ds.experiments.report.campaign import plot_campaign, write_summary
 
 SUMMARY = "stress campaign: a suite of scenarios x seeds x controllers, locally or on a Dask cluster"
@@ -42,6 +42,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--controller",
         default="proposed",
         help=f"one of {', '.join(CONTROLLERS)}, a comma-separated list, or 'all' (default proposed)",
+    )
+    parser.add_argument(
+        "--detector",
+        choices=list(DETECTOR_KINDS),
+        help=f"guidance detector of the proposed controller in the list (default {DEFAULT_DETECTOR}; 'all' "
+        "runs both)",
     )
     parser.add_argument("--jobs", type=int, help="local worker processes (default: one per core)")
     parser.add_argument("--scheduler", help="address of a Dask distributed scheduler (extra 'dist')")
@@ -73,6 +79,8 @@ def run(args: argparse.Namespace) -> int:
     if args.first_seed < 0:
         raise ConfigError(f"--first-seed: expected a non-negative integer, found {args.first_seed}")
     controllers = _controllers(args.controller)
+    if args.controller != "all":
+        controllers = list(dict.fromkeys(with_detector(c, args.detector) for c in controllers))
     scenarios = load_suite(args.suite)
     runs = campaign_runs(scenarios, range(args.first_seed, args.first_seed + args.seeds), controllers)
     out = Path(args.out)
@@ -102,7 +110,8 @@ def run(args: argparse.Namespace) -> int:
         res = None
     finally:
         bar.close()
-    rows = [r for r in read_rows(out / "runs.jsonl") if r.get("key") in {s.key for s in runs}]
+    keys = {s.key for s in runs}                   # once: a key hashes its scenario
+    rows = [r for r in read_rows(out / "runs.jsonl") if r.get("key") in keys]
     if not rows:
         print("campaign: nothing finished yet", file=sys.stderr)
         return 130 if interrupted else 1

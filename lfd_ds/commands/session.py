@@ -1,4 +1,5 @@
-"""``lfd-ds session``: the proactive-follower session on the simulated UR5 (the main job)."""
+"""``lfd-ds session``: the proactive-follower session on the simulated UR5 (the main job), on the UR
+backend over its emulator (``--robot emulator``), or on a real UR arm (``--robot ur:HOST``)."""
 
 from __future__ import annotations
 
@@ -6,31 +7,54 @@ import argparse
 import time
 from pathlib import Path
 
+import numpy as np
+
 from lfd_ds._io import data_dir, write_json
+from lfd_ds.commands._arm import (
+    add_robot_arguments,
+    arm_limits,
+    confirm_motion,
+    connect_arm,
+    limits_lines,
+    parse_robot,
+    report_lines,
+)
 from lfd_ds.data.demos import load_demos
 from lfd_ds.data.tasks import load_tasks
-from lfd_ds.errors import ConfigError, DataError
-from lfd_ds.experiments.controllers import CONTROLLERS, controller_config
+from lfd_ds.errors import ConfigError, DataError, RobotError
+from lfd_ds.experiments.controllers import (
+    CONTROLLERS,
+    DEFAULT_DETECTOR,
+    DETECTOR_KINDS,
+    controller_config,
+    with_detector,
+)
 from lfd_ds.experiments.report.animation import write_animation
 from lfd_ds.experiments.report.figures import plot_path3d, plot_session
 from lfd_ds.experiments.report.tables import compare_table
 from lfd_ds.experiments.report.text import session_lines
 from lfd_ds.experiments.scenarios import load_scenario, shipped_scenarios
-from lfd_ds.experiments.session import run_trial
+from lfd_ds.experiments.session import candidate_tasks, emulated_robot, live_trial, robot_limits, run_trial
 from lfd_ds.experiments.training import ensure_models
 from lfd_ds.experiments.trial import draw_trial
 from lfd_ds.robots.reach import check_reachable
 
 SUMMARY = ("run the proactive-follower session on the simulated UR5 (paper's Fig. 13): metrics, "
-           "time-series figure, 3-D path, animation")
+           "time-series figure, 3-D path, animation; or on a real UR arm (--robot ur:HOST)")
 EXAMPLES = """\
   lfd-ds session                                   Fig. 13 scenario -> session_out/
   lfd-ds session --out run1 --seed 3               another draw of the scenario's variations
   lfd-ds session --compare                         also the paper's method and the fixed baselines
   lfd-ds session --scenario short --no-video       the short test scenario, no animation
   lfd-ds session --scenario my_cell.toml           a scenario file of your own (format: README)
+  lfd-ds session --scenario fig11                  Fig. 11: the null DS holds and follows guidance
+  lfd-ds session --scenario fig12                  Fig. 12: reach-right with eq. 1, a smooth hand-back
+  lfd-ds session --scenario torque                 6-D wrench: a person turns the tool
   lfd-ds session --controller paper                the paper's method as published
   lfd-ds session --models models                   use (or train into) models/<task>.json
+  lfd-ds session --robot emulator --scenario short through the UR backend over its sim-backed emulator
+  lfd-ds session --robot ur:192.168.1.10 --dry-run connect to a real arm, read and check; no motion
+  lfd-ds session --robot ur:192.168.1.10 --scenario short   on the arm (asks before it moves; you guide)
 """
 
 
@@ -45,22 +69,93 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "(default fig13)")
     parser.add_argument("--controller", default="proposed", choices=list(CONTROLLERS),
                         help="controller (default proposed)")
+    parser.add_argument("--detector", choices=list(DETECTOR_KINDS),
+                        help="guidance detector of the proposed controller: the tank alone, or the tank "
+                             f"under the learned gate (default {DEFAULT_DETECTOR})")
     parser.add_argument("--compare", action="store_true",
                         help="also run every other controller; write compare.md/.json")
     parser.add_argument("--models", help="folder of <task>.json models (default OUT/models; missing ones are "
                                          "trained there from the shipped demonstrations)")
     parser.add_argument("--no-video", action="store_true", help="skip the animation")
+    add_robot_arguments(parser)
+    parser.add_argument("--dry-run", action="store_true",
+                        help="with --robot ur:HOST or emulator: connect, read and check everything; no "
+                             "motion")
+
+
+def _box(tasks, names):
+    lo = np.min([tasks[n].workspace_low for n in names], axis=0)
+    hi = np.max([tasks[n].workspace_high for n in names], axis=0)
+    return lo, hi
+
+
+def _arm_session(args: argparse.Namespace, choice, tasks, trial) -> int:
+    """The session on a real arm (or the emulator's dry run): connect, read, check, ask, run."""
+    names = candidate_tasks(trial, tasks)
+    box = _box(tasks, names)
+    config = controller_config(args.controller)
+    limits = arm_limits(robot_limits(config, box), args.max_speed, box)
+    config = config.replace(max_speed=min(config.max_speed, limits.max_speed),
+                            limits=None if config.limits is None else limits)
+    if choice.kind == "ur":
+        robot = connect_arm(choice, args.frequency, limits)
+        holder = robot
+    else:
+        used = {n: tasks[n] for n in names}
+        holder = emulated_robot(trial, used, config, seed=args.seed, clock=choice.clock)
+        robot = holder.robot
+    out = Path(args.out)
+    with holder:
+        report = robot.state_report()
+        print("\n".join(report_lines(report)))
+        models_dir = Path(args.models) if args.models else out / "models"
+        models = ensure_models(models_dir, names, seed=0, log=lambda s: print(f"models: {s}"))
+        print(f"models: {', '.join(names)} from {models_dir} (re-certified on load)")
+        problems = list(report["problems"])
+        start = np.asarray(trial.start_position)
+        if not np.all((start >= box[0]) & (start <= box[1])):
+            problems.append(f"the scenario's start {start.tolist()} m is outside the workspace box")
+        lines = limits_lines(robot, start=start)
+        if args.dry_run:
+            print("\n".join(lines))
+            if problems:
+                raise RobotError(f"dry run on {robot.host}: {len(problems)} problem(s): "
+                                 f"{'; '.join(problems)}")
+            print(f"dry run on {robot.host}: connected, read and checked; ready (nothing moved)")
+            return 0
+        if problems:
+            raise RobotError(f"{robot.host} is not ready: {'; '.join(problems)}")
+        live = live_trial(trial)
+        confirm_motion(lines, f"The arm then runs {args.controller!r} for {live.duration:g} s; you guide it.")
+        res = run_trial(live, models, tasks, config, seed=args.seed, reference=False, robot=lambda: robot)
+    out.mkdir(parents=True, exist_ok=True)
+    outputs = {"metrics": out / "metrics.json", "figure": plot_session(res, out / "session.png"),
+               "trace": res.save_npz(out / "session.npz")}
+    write_json(outputs["metrics"], {**res.metrics.to_dict(), "robot": choice.text, "limits": limits.as_dict(),
+                                    "controller_parameters": res.config.as_dict(), "trial": live.as_dict(),
+                                    "outputs": {k: str(v) for k, v in outputs.items()}})
+    print("\n".join(session_lines(res)))
+    for k, v in outputs.items():
+        print(f"  {k:<14} {v}")
+    return 0
 
 
 def run(args: argparse.Namespace) -> int:
     t_start = time.perf_counter()
     if args.seed < 0:
         raise ConfigError(f"--seed: expected a non-negative integer, found {args.seed}")
+    args.controller = with_detector(args.controller, args.detector)
+    choice = parse_robot(args.robot)
+    if args.dry_run and choice.kind == "sim":
+        raise ConfigError("--dry-run: expected --robot ur:HOST or emulator (the simulated UR5 has nothing to "
+                          "check)")
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
     tasks = {name: check_reachable(task) for name, task in load_tasks().items()}
     sc = load_scenario(args.scenario)
     trial = draw_trial(sc, args.seed, tasks)
+    if choice.kind == "ur" or args.dry_run:
+        return _arm_session(args, choice, tasks, trial)
+    out.mkdir(parents=True, exist_ok=True)
     models_dir = Path(args.models) if args.models else out / "models"
     t0 = time.perf_counter()
     models = ensure_models(models_dir, tasks, seed=0, log=lambda s: print(f"models: {s}"))
@@ -69,7 +164,18 @@ def run(args: argparse.Namespace) -> int:
     print(f"scenario {sc.name!r} (seed {args.seed}): {sc.duration:.0f} s simulated at 125 Hz control / 1 kHz "
           f"physics; {sc.description}")
     print(f"controller {args.controller!r}: {CONTROLLERS[args.controller]}")
-    res = run_trial(trial, models, tasks, controller_config(args.controller), seed=args.seed, gui=args.gui)
+
+    def robot_for(name: str):
+        if choice.kind != "emulator":
+            return None
+        used = {n: tasks[n] for n in candidate_tasks(trial, models)}
+        cfg = controller_config(name)
+        return lambda: emulated_robot(trial, used, cfg, seed=args.seed, clock=choice.clock)
+
+    if choice.kind == "emulator":
+        print(f"robot: the UR backend (URRobot) over the sim-backed ur_rtde emulator, {choice.clock} clock")
+    res = run_trial(trial, models, tasks, controller_config(args.controller), seed=args.seed, gui=args.gui,
+                    robot=robot_for(args.controller))
     timing = {"models_s": t_models, "loop_s": res.timing["loop_s"],
               "reference_run_s": res.timing.get("reference_s")}
     t0 = time.perf_counter()
@@ -99,7 +205,8 @@ def run(args: argparse.Namespace) -> int:
             if name == args.controller:
                 continue
             t0 = time.perf_counter()
-            results[name] = run_trial(trial, models, tasks, controller_config(name), seed=args.seed)
+            results[name] = run_trial(trial, models, tasks, controller_config(name), seed=args.seed,
+                                      robot=robot_for(name))
             timing[f"compare_{name}_s"] = time.perf_counter() - t0
             write_json(out / f"metrics_{name}.json", results[name].metrics.to_dict())
             plot_session(results[name], out / f"session_{name}.png")

@@ -17,6 +17,7 @@ crashing run is recorded with its error while the campaign goes on. The summary
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import os
@@ -48,6 +49,7 @@ __all__ = [
     "read_rows",
     "CampaignResult",
     "ALL_CONTROLLERS",
+    "worker_models",
 ]
 
 #: What ``--controller all`` runs.
@@ -93,7 +95,11 @@ class RunSpec:
 
     @property
     def key(self) -> str:
-        return f"{scenario_hash(self.scenario)}/{self.seed}/{self.controller}"
+        return f"{self.scenario_hash}/{self.seed}/{self.controller}"
+
+    @functools.cached_property
+    def scenario_hash(self) -> str:
+        return scenario_hash(self.scenario)
 
 
 def campaign_runs(
@@ -114,7 +120,7 @@ def campaign_runs(
 _CACHE: dict = {}
 
 
-def _models_and_tasks(models_dir: str):
+def worker_models(models_dir: str):
     """Models and tasks, loaded once per worker process (models re-certified on load)."""
     key = (models_dir, tuple(sorted((p.name, p.stat().st_mtime_ns) for p in Path(models_dir).glob("*.json"))))
     if key not in _CACHE:
@@ -139,7 +145,7 @@ def run_row(spec: RunSpec, models_dir: str) -> dict:
     }
     t0 = time.perf_counter()
     try:
-        models, tasks = _models_and_tasks(models_dir)
+        models, tasks = worker_models(models_dir)
         config = controller_config(spec.controller)
         row["parameters"] = config.as_dict()
         trial = draw_trial(sc, spec.seed, tasks)

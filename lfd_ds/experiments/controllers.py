@@ -63,6 +63,24 @@ The guards of the proposed controller (each can be switched off in its :class:`C
 * ``limits``: speed 0.5 m/s, acceleration 2 m/s^2 and the tasks' workspace box on every command
   (:mod:`lfd_ds.interaction.limits`).
 
+A scenario's ``[control]`` table (:class:`~lfd_ds.experiments.scenarios.ControlSpec`) adjusts a
+configuration with :func:`apply_control`: the motion generator (``ds``: task adaptation, one
+task's DS alone, or the null DS), the composition, and the wrench:
+
+* ``wrench = "full"`` (6-D, the authors' robot code; :data:`ROTATION`): the detector runs on force
+  and torque (:class:`~lfd_ds.interaction.wrench_detector.WrenchDetector`, A.6's virtual mass
+  ``diag(2, 2, 2, 1, 1, 1)`` and damping ``2 I``; the authors' angular limits of 0.2 rad/s^2 and
+  0.2 rad/s cap the torque power at 0.2 |tau|, so a 4 N m twist could never fill the tank against
+  ``P_d`` = 2.5 W: raised to 10 rad/s^2 and 2 rad/s, the linear limits' numbers, which leave any
+  twist up to 10 N m untouched; torque samples above the FT 300's 30 N m are faults); a rotational
+  admittance (A.6's rotational ``M_a = diag(1, 1, 0.5)``, ``D_a = 15``, at most 1 rad/s) lets a
+  detected person turn the tool; the orientation DS (:mod:`lfd_ds.ds.orientation`, gain
+  10 / 15 = 2/3 1/s, the authors' rotational coupling spring over its damping, at most 0.5 rad/s)
+  brings the tool back to the orientation of the start when h returns to 0 (eq. 1 for the
+  rotation; :mod:`lfd_ds.interaction.wrench_controller`). The guards (spike filter, bias
+  estimate) act on the force; the torque has the range check. Default ``"force"``: the
+  orientation is held and torques are ignored, as before.
+
 Comparison controllers (``--compare``), the same task adaptation and limits, no detection:
 ``"admittance-low"`` / ``"admittance-high"`` (fixed admittance ``M = 6``, ``D = 20`` / ``200``,
 h = 1) and ``"impedance"`` (fixed impedance ``M = 6``, ``D = 60``,
@@ -77,19 +95,28 @@ guidance in physical human-robot interaction", Autonomous Robots 44, 1411-1429, 
 from __future__ import annotations
 
 import dataclasses
+import os
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from pathlib import Path
 
+from lfd_ds._io import data_dir
+from lfd_ds.ds.orientation import OrientationDS
 from lfd_ds.errors import ConfigError
 from lfd_ds.interaction.adaptation import DEFAULT_GAIN, LAWS, TaskAdaptation
 from lfd_ds.interaction.admittance import Admittance
 from lfd_ds.interaction.baselines import FixedAdmittance
 from lfd_ds.interaction.bias import BiasEstimator
+from lfd_ds.interaction.classifier import GuidanceClassifier, load_classifier
 from lfd_ds.interaction.controller import MotionComplianceController
 from lfd_ds.interaction.detector import GuidanceDetector
+from lfd_ds.interaction.fixed_task import FixedTask
 from lfd_ds.interaction.impedance import FixedImpedance, FixedImpedanceController
+from lfd_ds.interaction.learned_detector import LearnedDetector
 from lfd_ds.interaction.limits import CommandLimits
 from lfd_ds.interaction.task_fit import TaskFitGate
+from lfd_ds.interaction.wrench_controller import WrenchComplianceController
+from lfd_ds.interaction.wrench_detector import WrenchDetector
 from lfd_ds.interaction.wrench_filter import SpikeFilter
 
 __all__ = [
@@ -103,6 +130,14 @@ __all__ = [
     "controller_config",
     "make_controller",
     "make_task",
+    "make_detector",
+    "default_classifier_path",
+    "LEARNED_TANK",
+    "LEARNED_GATE",
+    "DEFAULT_DETECTOR",
+    "with_detector",
+    "ROTATION",
+    "apply_control",
 ]
 
 CONTROL_HZ = 125.0
@@ -117,6 +152,8 @@ ADMITTANCE = {"mass": 6.0, "damping": 60.0, "max_acceleration": 1.0, "max_veloci
 CONTROLLERS = {
     "proposed": "the paper's method (detector + admittance M 6, D 60 + task adaptation, eq. 12) with the "
                 "robustness guards: spike filter, bias estimate, task-fit gate, matching law, command limits",
+    "proposed-learned": "the proposed controller with the learned guidance gate on a more sensitive tank "
+                        "(h_eff = h p(guidance), lfd_ds.interaction.learned_detector)",
     "paper": "the paper's method as published: detector + admittance (M 6, D 60) + task adaptation, "
              "x_d = x_t + x_a (eq. 12), no guards",
     "admittance-low": "fixed admittance M 6, D 20 (h = 1, no detection) + task adaptation",
@@ -124,6 +161,24 @@ CONTROLLERS = {
     "impedance": "fixed impedance M 6, D 60 (no detection) + task adaptation",
 }
 KINDS = ("detector", "fixed-admittance", "fixed-impedance")
+DS_MODES = ("adaptive", "task", "null")
+WRENCHES = ("force", "full")
+#: The rotational half of ``wrench = "full"`` (see the module docstring): the detector's virtual
+#: inertia (kg m^2) and damping (N m s/rad) of A.6 eq. 48 with their limits (rad/s^2, rad/s) and the
+#: torque range (N m); the arm admittance's rotational part of eq. 47 (kg m^2, N m s/rad, rad/s);
+#: the orientation DS's gain (1/s) and speed limit (rad/s); the command's angular speed limit.
+ROTATION = {"detector_mass": 1.0, "detector_damping": 2.0, "detector_max_acceleration": 10.0,
+            "detector_max_velocity": 2.0, "max_torque": 30.0, "mass": [1.0, 1.0, 0.5], "damping": 15.0,
+            "max_velocity": 1.0, "ds_gain": 10.0 / 15.0, "ds_max_speed": 0.5, "max_angular_speed": 1.0}
+DETECTOR_KINDS = ("tank", "learned")
+#: The tank under the learned gate: more sensitive than A.6's (the gate rejects what it lets through);
+#: chosen by ``lfd-ds tune`` on training logs (see the README).
+LEARNED_TANK = {**DETECTOR, "tank_size": 1.5, "trigger": 0.75, "dissipation": 1.5}
+#: The gate: thresholds of p(guidance), its time constants, the confirmation, re-arming and latch
+#: times (s). Tank and gate as chosen by ``lfd-ds tune --delay 0.9 --classifier ...`` on the
+#: training logs (seeds 100-101, no slow wobble; README, "Learned guidance detection").
+LEARNED_GATE = {"p_on": 0.5, "p_off": 0.3, "rise_time": 0.1, "fall_time": 0.1, "confirm_time": 0.3,
+                "rearm_time": 0.6, "latch_time": 0.1}
 #: Continuous-time gain of the proposed controller's (matching-law) task adaptation (s/m^2).
 PROPOSED_GAIN = 100.0
 
@@ -176,6 +231,12 @@ class ControllerConfig:
     task_fit: bool = False
     adaptation_law: str = "authors"
     limits: CommandLimits | None = None
+    detector_kind: str = "tank"
+    classifier: str | None = None
+    gate: Mapping = field(default_factory=dict)
+    ds: str = "adaptive"
+    wrench: str = "force"
+    rotation: Mapping = field(default_factory=dict)
 
     def __post_init__(self):
         if self.kind not in KINDS:
@@ -183,6 +244,20 @@ class ControllerConfig:
         if self.adaptation_law not in LAWS:
             raise ConfigError(f"ControllerConfig.adaptation_law: expected one of {LAWS}, found "
                               f"{self.adaptation_law!r}")
+        if self.ds not in DS_MODES:
+            raise ConfigError(f"ControllerConfig.ds: expected one of {DS_MODES}, found {self.ds!r}")
+        if self.wrench not in WRENCHES:
+            raise ConfigError(f"ControllerConfig.wrench: expected one of {WRENCHES}, found {self.wrench!r}")
+        if self.wrench == "full" and (self.kind != "detector" or self.detector_kind != "tank"):
+            raise ConfigError(f"ControllerConfig.wrench: 'full' needs the tank detector (kind 'detector', "
+                              f"detector_kind 'tank'), found kind {self.kind!r}, detector_kind "
+                              f"{self.detector_kind!r}")
+        object.__setattr__(self, "rotation", dict(ROTATION if self.wrench == "full" and not self.rotation
+                                                  else self.rotation))
+        if self.detector_kind not in DETECTOR_KINDS:
+            raise ConfigError(f"ControllerConfig.detector_kind: expected one of {DETECTOR_KINDS}, found "
+                              f"{self.detector_kind!r}")
+        object.__setattr__(self, "gate", dict(self.gate))
         if (self.spike_filter or self.bias_estimate) and self.kind != "detector":
             raise ConfigError("ControllerConfig: the spike filter and the bias estimate guard the detector; "
                               f"expected kind 'detector', found {self.kind!r}")
@@ -215,6 +290,16 @@ class ControllerConfig:
         out["adaptation_law"] = self.adaptation_law
         out["max_speed_mps"] = self.max_speed
         out["control_hz"] = self.control_hz
+        if self.has_detector:
+            out["detector_kind"] = self.detector_kind
+            if self.detector_kind == "learned":
+                out["classifier"] = self.classifier
+                out["gate"] = dict(self.gate)
+        if self.ds != "adaptive":            # only when set: earlier files print as before
+            out["ds"] = self.ds
+        if self.wrench == "full":
+            out["wrench"] = self.wrench
+            out["rotation"] = dict(self.rotation)
         out["guards"] = {"spike_filter": self.spike_filter, "bias_estimate": self.bias_estimate,
                          "task_fit": self.task_fit,
                          "limits": None if self.limits is None else self.limits.as_dict()}
@@ -233,13 +318,18 @@ def controller_config(name: str, adaptation_gain: float | None = None) -> Contro
         raise ConfigError(f"controller: expected one of {sorted(CONTROLLERS)}, found {name!r}")
     gain = DEFAULT_GAIN if adaptation_gain is None else float(adaptation_gain)
     common = {"name": name, "description": CONTROLLERS[name], "adaptation_gain": gain}
-    if name == "proposed":
+    if name in ("proposed", "proposed-learned"):
+        learned = name == "proposed-learned"
+        if learned:
+            common.update(detector_kind="learned", classifier=str(default_classifier_path()),
+                          gate=LEARNED_GATE)
         # the matching law's raw updates scale with the squared speed of the fields, which are slow
         # (0.05-0.1 m/s) near the starts of the learned tasks: a larger gain than the authors' law
         # needs lets a similar task win within 1-1.6 s of guidance (tuned on seeds 0-2)
         common["adaptation_gain"] = PROPOSED_GAIN if adaptation_gain is None else float(adaptation_gain)
-        return ControllerConfig(kind="detector", detector=DETECTOR, admittance=ADMITTANCE, max_speed=0.5,
-                                spike_filter=True, bias_estimate=True, task_fit=True,
+        return ControllerConfig(kind="detector", detector=LEARNED_TANK if learned else DETECTOR,
+                                admittance=ADMITTANCE, max_speed=0.5, spike_filter=True, bias_estimate=True,
+                                task_fit=True,
                                 adaptation_law="matching",
                                 limits=CommandLimits(max_speed=0.5, max_acceleration=2.0), **common)
     if name == "paper":
@@ -252,10 +342,91 @@ def controller_config(name: str, adaptation_gain: float | None = None) -> Contro
                                                                 "max_velocity": MAX_SPEED}, **common)
 
 
-def make_task(config: ControllerConfig, tasks, *, initial: str) -> TaskAdaptation | TaskFitGate:
-    """The adaptive task of a controller: a :class:`~lfd_ds.interaction.adaptation.TaskAdaptation`
-    over ``tasks`` (name -> DS) with the configured law, behind a
-    :class:`~lfd_ds.interaction.task_fit.TaskFitGate` when ``task_fit`` is on."""
+#: The guidance detector of ``--controller proposed`` when ``--detector`` is not given.
+DEFAULT_DETECTOR = "tank"
+
+
+def with_detector(name: str, detector: str | None) -> str:
+    """The controller ``name`` with the guidance detector ``detector`` (``"tank"`` or ``"learned"``;
+    None: :data:`DEFAULT_DETECTOR` for the proposed controller, ``name`` unchanged otherwise)."""
+    if name not in CONTROLLERS:
+        raise ConfigError(f"controller: expected one of {sorted(CONTROLLERS)}, found {name!r}")
+    if detector is not None and detector not in DETECTOR_KINDS:
+        raise ConfigError(f"detector: expected one of {list(DETECTOR_KINDS)}, found {detector!r}")
+    if name not in ("proposed", "proposed-learned"):
+        if detector is not None and detector != "tank":
+            raise ConfigError(f"--detector {detector}: applies to the proposed controller, not to {name!r} "
+                              "(the paper's method keeps its tank)")
+        return name
+    if detector is None:
+        return name if name == "proposed-learned" else ("proposed-learned" if DEFAULT_DETECTOR == "learned"
+                                                        else "proposed")
+    return "proposed-learned" if detector == "learned" else "proposed"
+
+
+def default_classifier_path() -> Path:
+    """The shipped guidance classifier (``classifier/guidance.json``; ``lfd-ds classifier train``)."""
+    return data_dir("classifier") / "guidance.json"
+
+
+_CLASSIFIERS: dict = {}
+
+
+def cached_classifier(path: str | os.PathLike) -> GuidanceClassifier:
+    """A classifier file, loaded (and checked) once per process and file version."""
+    p = Path(path)
+    try:
+        key = (str(p.resolve()), p.stat().st_mtime_ns)
+    except FileNotFoundError:
+        raise ConfigError(f"classifier file {str(p)!r}: not found; train one with "
+                          f"'lfd-ds classifier train --out DIR'") from None
+    if key not in _CLASSIFIERS:
+        _CLASSIFIERS.clear()
+        _CLASSIFIERS[key] = load_classifier(p)
+    return _CLASSIFIERS[key]
+
+
+def make_detector(config: ControllerConfig, dt: float):
+    """The guidance detector of a configuration: the tank, or the tank under the learned gate."""
+    tank = GuidanceDetector(dt=dt, dim=3, **config.detector)
+    if config.detector_kind == "tank":
+        return tank
+    clf = cached_classifier(config.classifier or default_classifier_path())
+    return LearnedDetector(tank, clf, **config.gate)
+
+
+def apply_control(config: ControllerConfig, control) -> ControllerConfig:
+    """``config`` adjusted by a scenario's ``[control]`` table (a
+    :class:`~lfd_ds.experiments.scenarios.ControlSpec`).
+
+    ``ds`` applies to every controller; ``composition`` to the detector controllers (the fixed
+    baselines have no h to scale with); ``wrench = "full"`` to the tank detector only: the fixed
+    baselines and the learned gate run such a scenario on the force, holding the orientation.
+    Nothing set: ``config`` itself.
+    """
+    changes = {}
+    if control.ds != config.ds:
+        changes["ds"] = control.ds
+    composition = control.composition
+    if composition is not None and config.kind == "detector" and composition != config.composition:
+        changes["composition"] = control.composition
+    if control.wrench == "full" and config.kind == "detector" and config.detector_kind == "tank":
+        changes["wrench"] = "full"
+    return config.replace(**changes) if changes else config
+
+
+def make_task(config: ControllerConfig, tasks, *, initial: str) -> TaskAdaptation | TaskFitGate | FixedTask:
+    """The task of a controller: for ``ds = "adaptive"`` a
+    :class:`~lfd_ds.interaction.adaptation.TaskAdaptation` over ``tasks`` (name -> DS) with the
+    configured law, behind a :class:`~lfd_ds.interaction.task_fit.TaskFitGate` when ``task_fit``
+    is on; for ``"task"`` the DS of ``initial`` alone, for ``"null"`` the null DS
+    (:class:`~lfd_ds.interaction.fixed_task.FixedTask`)."""
+    if config.ds == "null":
+        return FixedTask(None, None)
+    if config.ds == "task":
+        if initial not in tasks:
+            raise ConfigError(f"ds 'task': expected the task among {sorted(tasks)}, found {initial!r}")
+        return FixedTask(tasks[initial], initial)
     adaptation = TaskAdaptation(tasks, initial=initial, gain=config.adaptation_gain,
                                 law=config.adaptation_law)
     return TaskFitGate(adaptation) if config.task_fit else adaptation
@@ -268,12 +439,14 @@ def make_controller(config: ControllerConfig | str, task, dt: float, *, workspac
     cfg = controller_config(config) if isinstance(config, str) else config
     adm = cfg.admittance
     if cfg.kind == "detector":
-        det = GuidanceDetector(dt=dt, dim=3, **cfg.detector)
+        det = make_detector(cfg, dt)
         arm = Admittance(adm["mass"], adm["damping"], dt, dim=3, max_acceleration=adm["max_acceleration"],
                          max_velocity=adm["max_velocity"])
         limits = cfg.limits
         if limits is not None and workspace is not None:
             limits = CommandLimits(limits.max_speed, limits.max_acceleration, workspace)
+        if cfg.wrench == "full":
+            return _wrench_controller(cfg, task, dt, arm, limits)
         return MotionComplianceController(
             task, det, arm, composition=cfg.composition, max_speed=cfg.max_speed,
             wrench_filter=SpikeFilter(3, dt, max_force=cfg.max_force) if cfg.spike_filter else None,
@@ -284,3 +457,23 @@ def make_controller(config: ControllerConfig | str, task, dt: float, *, workspac
                                max_velocity=adm["max_velocity"])
     return FixedImpedanceController(task, FixedImpedance(adm["mass"], adm["damping"], dt, dim=3,
                                                          max_velocity=adm["max_velocity"]))
+
+
+def _wrench_controller(cfg: ControllerConfig, task, dt: float, arm: Admittance,
+                       limits) -> WrenchComplianceController:
+    """The 6-D controller of ``wrench = "full"`` (module docstring)."""
+    d, r = cfg.detector, cfg.rotation
+    det = WrenchDetector(d["mass"], d["damping"], r["detector_mass"], r["detector_damping"],
+                         tank_size=d["tank_size"], trigger=d["trigger"], dissipation=d["dissipation"], dt=dt,
+                         max_force=d.get("max_force"), max_torque=r["max_torque"],
+                         max_acceleration=d.get("max_acceleration"), max_velocity=d.get("max_velocity"),
+                         max_angular_acceleration=r["detector_max_acceleration"],
+                         max_angular_velocity=r["detector_max_velocity"])
+    translation = MotionComplianceController(
+        task, det, arm, composition=cfg.composition, max_speed=cfg.max_speed,
+        wrench_filter=SpikeFilter(3, dt, max_force=cfg.max_force) if cfg.spike_filter else None,
+        bias=BiasEstimator(3, dt) if cfg.bias_estimate else None, limits=limits)
+    rotation = Admittance(r["mass"], r["damping"], dt, max_velocity=r["max_velocity"])
+    orientation = OrientationDS(gain=r["ds_gain"], max_speed=r["ds_max_speed"])
+    return WrenchComplianceController(translation, rotation, orientation,
+                                      max_angular_speed=r["max_angular_speed"])

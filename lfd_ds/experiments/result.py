@@ -82,6 +82,19 @@ class SessionResult:
         Wall times (s).
     faults : dict
         Counts of the sensor and state faults the controller handled.
+    robot_loop : dict or None
+        The robot backend's loop timing (deadline misses, jitter; ``URRobot.loop_stats``), None for
+        a simulator that has none.
+    orientation : ndarray, shape (T, 4), optional
+        TCP orientation ``(x, y, z, w)``, recorded when the controller reads the full wrench or
+        something twists the tool (None otherwise, as every rotational field below).
+    angular_velocity, torque_sensed : ndarray, shape (T, 3), optional
+        TCP angular velocity (rad/s) and the F/T moment about the TCP the controller could read (N m).
+    torque_human, torque_disturbance : ndarray, shape (T, 3), optional
+        Moment of the person's hand and of the torque disturbances (N m, period mean).
+    angular_velocity_desired, angular_velocity_task, angular_velocity_admittance : ndarray, optional
+        Shape (T, 3): commanded ``w_d``, orientation-DS ``w_t`` and rotational-admittance ``w_a``
+        (rad/s), with ``wrench = "full"``.
     """
 
     scenario: Scenario
@@ -115,6 +128,19 @@ class SessionResult:
     reference: SessionResult | None = None
     timing: dict = field(default_factory=dict)
     faults: dict = field(default_factory=dict)
+    robot_loop: dict | None = None
+    orientation: np.ndarray | None = None
+    angular_velocity: np.ndarray | None = None
+    torque_sensed: np.ndarray | None = None
+    torque_human: np.ndarray | None = None
+    torque_disturbance: np.ndarray | None = None
+    angular_velocity_desired: np.ndarray | None = None
+    angular_velocity_task: np.ndarray | None = None
+    angular_velocity_admittance: np.ndarray | None = None
+
+    #: The rotational record (present only when recorded).
+    ROTATIONAL = ("orientation", "angular_velocity", "torque_sensed", "torque_human", "torque_disturbance",
+                  "angular_velocity_desired", "angular_velocity_task", "angular_velocity_admittance")
 
     def phase_at(self, t: float) -> dict | None:
         """The phase (dict) running at time ``t``."""
@@ -134,13 +160,14 @@ class SessionResult:
         arrays = {k: getattr(self, k) for k in (
             "t", "x", "x_dot", "joints", "x_dot_desired", "x_dot_task", "x_dot_admittance", "force_sensed",
             "force_human", "force_disturbance", "h", "energy", "beliefs", "person", "person_state")}
-        for k in ("force_used", "bias"):
+        for k in ("force_used", "bias", *self.ROTATIONAL):
             if getattr(self, k) is not None:
                 arrays[k] = getattr(self, k)
         meta = {"scenario": self.scenario.as_dict(), "trial": self.trial.as_dict(),
                 "controller": self.controller,
                 "controller_config": self.config.as_dict(), "seed": self.seed, "dt": self.dt,
                 "task_names": list(self.task_names), "phases": self.phases, "stop": self.stop,
+                "robot_loop": self.robot_loop,
                 "metrics": None if self.metrics is None else self.metrics.to_dict()}
         with atomic_path(path) as tmp:
             np.savez_compressed(tmp, meta=np.array(json.dumps(meta, default=_json_default)), **arrays)

@@ -28,6 +28,9 @@ one line naming the file, the key, what was expected and what was found)::
     profile = "nominal"              # nominal | hesitant | oscillatory | conflicting | weak | strong
     release = "recognised"           # recognised | impatient | goal | seconds after the contact
     via = [[0.0, -0.45, 0.30]]       # via points, in order (first engagement only)
+    turn_deg = [0.0, 0.0, 30.0]      # the person also turns the tool by this rotation vector
+                                     # (degrees, base frame) from its orientation at the contact
+    max_torque = 4.0                 # N m, the twisting hand's saturation (default 4; only with turn_deg)
 
     [[disturbance]]
     kind = "impact"                  # impact | shove | vibration | wobble | noise
@@ -40,6 +43,20 @@ one line naming the file, the key, what was expected and what was found)::
     rate = 2.0                       # impacts or shoves per s within [start, end] (a train)
     rebound = 0.3                    # impact: relative size of the rebound lobe
     phase = [0.0, 2.1, 4.2]          # vibration: phase per axis (rad)
+    torque = false                   # true: a moment about the TCP (magnitude in N m), not a force:
+                                     # a knock on a lever, a cable twisting the tool
+
+    [control]                        # how the controller runs this scenario (every key optional)
+    ds = "adaptive"                  # the motion generator: "adaptive" (task adaptation over
+                                     # `tasks`, starting on `task`; Sec. 6.3), "task" (`task`'s DS
+                                     # alone, no adaptation; Sec. 6.2, Fig. 12) or "null" (x_t' = 0:
+                                     # the robot holds and only follows guidance; Sec. 6.1, Fig. 11;
+                                     # `task` then only names the workspace and the start box)
+    composition = "scaled"           # "additive" x_d' = x_t' + x_a' (eq. 12) or "scaled"
+                                     # x_d' = (1 - h) x_t' + x_a' (eq. 1); default: the controller's
+    wrench = "force"                 # "force" (default): detection and admittance on the force, the
+                                     # orientation held; "full": on force and torque (6-D), a
+                                     # rotational admittance and an orientation DS
 
     [sensor]                         # the wrist F/T reading the controller sees
     noise = 0.5                      # N RMS per axis (torque_noise: N m)
@@ -74,6 +91,18 @@ one line naming the file, the key, what was expected and what was found)::
     wrong_switches = 0               # per guidance
     final_error_m = 0.01             # per autonomous phase with a task
     recognition_time_s = 2.0         # per guidance to a task (default: not checked)
+    velocity_rms_mps = 0.02          # RMS of |x_d' - x'| over the run (default: not checked)
+    handback_step_mps = 0.01         # per let-go: the largest tick-to-tick change of x_d' while
+                                     # the robot takes back over (default: not checked)
+    turn_error_deg = 5.0             # per turning guidance: tool vs the person's wanted
+                                     # orientation at the let-go (default: not checked)
+    final_orientation_error_deg = 1.0    # per autonomous phase: tool vs its nominal orientation
+                                         # at the phase's end (default: not checked)
+
+The keys ``turn_deg``, ``max_torque``, ``torque``, ``[control]`` and the last four ``[expect]``
+keys appear in :meth:`Scenario.as_dict` only when they are set, so earlier files print as before.
+With ``[control] wrench = "full"`` only the guidance detector's tank runs on the torque: the fixed
+baselines and the learned gate keep to the force (the orientation held).
 
 The sensor's noise and zeroing are its nominal imperfections (kept in the reference run); its
 bias, drift, spikes, NaN and dropouts and the robot's delay and lag are faults (removed from the
@@ -111,13 +140,23 @@ __all__ = [
     "load_scenario",
     "scenarios_dir",
     "shipped_scenarios",
+    "ControlSpec",
     "DISTURBANCE_KINDS",
     "NO_TASK",
+    "DS_MODES",
+    "COMPOSITIONS",
+    "WRENCHES",
 ]
 
 DISTURBANCE_KINDS = ("impact", "shove", "vibration", "wobble", "noise")
 #: ``task = "none"``: the robot holds still (the null DS) until someone guides it.
 NO_TASK = "none"
+#: ``[control] ds``: task adaptation, one task's DS alone, or the null DS (x_t' = 0).
+DS_MODES = ("adaptive", "task", "null")
+#: ``[control] composition``: eq. 12 or eq. 1.
+COMPOSITIONS = ("additive", "scaled")
+#: ``[control] wrench``: the force alone, or force and torque.
+WRENCHES = ("force", "full")
 _DEFAULT_DURATION = {"impact": 0.015, "shove": 0.3}
 _DEFAULT_FREQUENCY = {"vibration": 15.0, "wobble": 0.5, "noise": 10.0}
 
@@ -191,8 +230,12 @@ class GuidanceSpec:
     release: str | float = "recognised"
     via: tuple[tuple[float, float, float], ...] = ()
     name: str = ""
+    turn_deg: tuple[float, float, float] | None = None
+    max_torque: float | None = None
 
-    KEYS = ("start", "goal", "max_force", "profile", "release", "via", "name")
+    KEYS = ("start", "goal", "max_force", "profile", "release", "via", "name", "turn_deg", "max_torque")
+    #: keys left out of :meth:`Scenario.as_dict` at their default
+    OPTIONAL = ("turn_deg", "max_torque")
 
     @classmethod
     def from_dict(cls, data, where: str = "guidance") -> GuidanceSpec:
@@ -220,6 +263,16 @@ class GuidanceSpec:
         set_(self, "via", tuple(w.point("via", p) for p in self.via))
         if not isinstance(self.name, str):
             raise w.fail("name", "a string", self.name)
+        if self.turn_deg is not None:
+            turn = w.point("turn_deg", self.turn_deg)
+            if not 0.0 < math.hypot(*turn) < 180.0:
+                raise w.fail("turn_deg", "a rotation vector with an angle in (0, 180) degrees", list(turn))
+            set_(self, "turn_deg", turn)
+        if self.max_torque is not None:
+            if self.turn_deg is None:
+                raise w.fail("max_torque", "turn_deg with it (a torque for a person who turns the tool)",
+                             self.max_torque)
+            set_(self, "max_torque", w.number("max_torque", self.max_torque, positive=True))
 
     @property
     def goal_task(self) -> str | None:
@@ -247,7 +300,10 @@ class DisturbanceSpec:
     rate: float | None = None
     rebound: float | None = None
     phase: tuple[float, float, float] | None = None
+    torque: bool = False
 
+    #: keys left out of :meth:`Scenario.as_dict` at their default
+    OPTIONAL = ("torque",)
     KEYS = (
         "kind",
         "start",
@@ -259,6 +315,7 @@ class DisturbanceSpec:
         "rate",
         "rebound",
         "phase",
+        "torque",
     )
 
     @classmethod
@@ -276,6 +333,8 @@ class DisturbanceSpec:
         w.choice("kind", self.kind, DISTURBANCE_KINDS)
         set_(self, "start", w.number("start", self.start, low=0.0))
         set_(self, "magnitude", w.number("magnitude", self.magnitude, positive=True))
+        if not isinstance(self.torque, bool):
+            raise w.fail("torque", "true (a moment, N m) or false (a force, N)", self.torque)
         if self.direction != "random":
             d = w.point("direction", self.direction)
             if math.hypot(*d) == 0.0:
@@ -432,6 +491,13 @@ class Expectations:
     wrong_switches: int | None = 0
     final_error_m: float | None = 0.01
     recognition_time_s: float | None = None
+    velocity_rms_mps: float | None = None
+    handback_step_mps: float | None = None
+    turn_error_deg: float | None = None
+    final_orientation_error_deg: float | None = None
+
+    #: keys left out of :meth:`Scenario.as_dict` at their default (None)
+    OPTIONAL = ("velocity_rms_mps", "handback_step_mps", "turn_error_deg", "final_orientation_error_deg")
 
     @classmethod
     def from_dict(cls, data, where: str = "expect") -> Expectations:
@@ -449,10 +515,45 @@ class Expectations:
             if v is not None:
                 object.__setattr__(self, name, w.number(name, v, low=0.0, integer=True))
         for name in ("max_deviation_m", "detection_latency_s", "goal_error_m", "final_error_m",
-                     "recognition_time_s"):
+                     "recognition_time_s", *self.OPTIONAL):
             v = getattr(self, name)
             if v is not None:
                 object.__setattr__(self, name, w.number(name, v, positive=True))
+
+
+@dataclass(frozen=True)
+class ControlSpec:
+    """How the controller runs the scenario (``[control]``); see the module docstring.
+
+    Attributes
+    ----------
+    ds : {"adaptive", "task", "null"}
+        The motion generator: task adaptation (default), the scenario's task alone, or the null DS.
+    composition : {"additive", "scaled"} or None
+        Eq. 12 or eq. 1; None: the controller's own.
+    wrench : {"force", "full"}
+        Detection and admittance on the force (default) or on force and torque.
+    """
+
+    ds: str = "adaptive"
+    composition: str | None = None
+    wrench: str = "force"
+
+    @classmethod
+    def from_dict(cls, data, where: str = "control") -> ControlSpec:
+        return cls(**_Where(where).keys(data, [f.name for f in dataclasses.fields(cls)]))
+
+    def __post_init__(self):
+        w = _Where("control")
+        w.choice("ds", self.ds, DS_MODES)
+        if self.composition is not None:
+            w.choice("composition", self.composition, COMPOSITIONS)
+        w.choice("wrench", self.wrench, WRENCHES)
+
+    @property
+    def is_default(self) -> bool:
+        """Whether every key is at its default (the controller runs as it is)."""
+        return self == ControlSpec()
 
 
 def _coerce(cls, value, where: str):
@@ -494,6 +595,7 @@ class Scenario:
     robot: RobotSpec = field(default_factory=RobotSpec)
     variation: Variation = field(default_factory=Variation)
     expect: Expectations = field(default_factory=Expectations)
+    control: ControlSpec = field(default_factory=ControlSpec)
     path: Path | None = field(default=None, compare=False)
 
     TOP_KEYS = (
@@ -512,6 +614,7 @@ class Scenario:
         "robot",
         "variation",
         "expect",
+        "control",
     )
 
     def __post_init__(self):
@@ -559,8 +662,15 @@ class Scenario:
             ("robot", RobotSpec),
             ("variation", Variation),
             ("expect", Expectations),
+            ("control", ControlSpec),
         ):
             set_(self, name, _coerce(cls, getattr(self, name), f"{where}: {name}"))
+        if self.control.ds == "task":
+            if self.task == NO_TASK:
+                raise w.fail("task", 'a task for [control] ds = "task" (its DS runs alone)', self.task)
+            if self.tasks is not None and self.task not in self.tasks:
+                raise w.fail("tasks", f'the task {self.task!r} among them for [control] ds = "task"',
+                             list(self.tasks))
         starts = [g.start for g in self.guidance]
         if starts != sorted(starts) or any(s >= self.duration for s in starts):
             raise w.fail(
@@ -644,12 +754,15 @@ class Scenario:
 
         def plain(obj):
             if dataclasses.is_dataclass(obj):
-                return {f.name: plain(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
+                optional = getattr(obj, "OPTIONAL", ())
+                return {f.name: plain(getattr(obj, f.name)) for f in dataclasses.fields(obj)
+                        if not (f.name in optional and getattr(obj, f.name) == f.default)}
             if isinstance(obj, tuple):
                 return [plain(a) for a in obj]
             return obj
 
-        out = {k: plain(getattr(self, k)) for k in self.TOP_KEYS}
+        out = {k: plain(getattr(self, k)) for k in self.TOP_KEYS
+               if not (k == "control" and self.control.is_default)}
         out["file"] = None if self.path is None else str(self.path)
         return out
 

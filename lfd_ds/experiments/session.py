@@ -11,7 +11,19 @@ metrics (:mod:`lfd_ds.experiments.report.metrics`).
 
 Per control tick the simulated person perceives the true robot state and sets the hand force
 for the next period; the disturbances act at the physics rate; the controller reads the F/T
-estimate of the observation, the position and the velocity, nothing else.
+estimate of the observation, the position and the velocity, nothing else. The scenario's
+``[control]`` table adjusts the controller first
+(:func:`~lfd_ds.experiments.controllers.apply_control`). With ``wrench = "full"`` the controller
+also reads the torque and the orientation and commands a 6-D twist; a person who turns the tool
+(:class:`~lfd_ds.actors.turning.TurningPerson`) and torque disturbances push with a wrench, and
+the result then carries the rotational record (orientation, angular velocities, torques).
+
+The same loop drives the UR backend (:class:`~lfd_ds.robots.ur.URRobot`): over its sim-backed
+emulator with the simulated people (:func:`emulated_robot`), or on a real arm with the real person
+as the guidance (:func:`live_trial`: no simulated people, disturbances or targets). A robot that
+stops on its own (an observation whose status is not OK: a protective stop, a lost connection...)
+ends the run with ``stop`` set to its reason; the backend's loop timing (deadline misses, jitter)
+is the result's ``robot_loop``.
 
 Real-time factor: simulated time divided by the wall time of the control loop (physics, sensor,
 controller, person, recording), measured with ``time.perf_counter``; rendering happens afterwards
@@ -27,6 +39,7 @@ human-robot interaction", Autonomous Robots 43, 927-946, 2019.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections.abc import Callable, Mapping
@@ -34,8 +47,9 @@ from pathlib import Path
 
 import numpy as np
 
-from lfd_ds.actors.disturbances import ForceMixer
+from lfd_ds.actors.disturbances import ForceMixer, WrenchMixer
 from lfd_ds.actors.person import STATES, SimulatedPerson
+from lfd_ds.actors.turning import TurningPerson, TurnParams
 from lfd_ds.data.tasks import load_tasks
 from lfd_ds.errors import ConfigError, DataError
 from lfd_ds.experiments.controllers import (
@@ -43,22 +57,26 @@ from lfd_ds.experiments.controllers import (
     CONTROLLERS,
     PHYSICS_HZ,
     ControllerConfig,
+    apply_control,
     controller_config,
     make_controller,
     make_task,
 )
 from lfd_ds.experiments.report.metrics import compute_metrics
 from lfd_ds.experiments.result import SessionResult
-from lfd_ds.experiments.scenarios import Scenario, load_scenario
+from lfd_ds.experiments.scenarios import Expectations, RobotSpec, Scenario, load_scenario
 from lfd_ds.experiments.training import ensure_models, fit_task
 from lfd_ds.experiments.trial import Trial, draw_trial
 from lfd_ds.interaction.adaptation import NULL_NAME
-from lfd_ds.robots.base import SimulatedRobot
-from lfd_ds.robots.faults import FaultyRobot
+from lfd_ds.interaction.limits import CommandLimits
+from lfd_ds.robots.base import Robot, SimulatedRobot
+from lfd_ds.robots.faults import FaultyRobot, SensorFaults
 from lfd_ds.robots.reach import check_reachable
 from lfd_ds.robots.ur5 import UR5Sim
+from lfd_ds.robots.ur_emulator import EmulatedUR, UREmulator
 
-__all__ = ["run_session", "run_trial", "fit_models", "default_robot"]
+__all__ = ["run_session", "run_trial", "fit_models", "default_robot", "emulated_robot", "robot_limits",
+           "live_trial"]
 
 
 def fit_models(tasks: Mapping, seed: int = 0) -> dict:
@@ -90,7 +108,35 @@ def default_robot(trial: Trial, tasks: Mapping, *, gui: bool = False, seed: int 
                   control_hz=CONTROL_HZ)
 
 
-def _with_faults(robot: SimulatedRobot, trial: Trial) -> SimulatedRobot:
+def robot_limits(config: ControllerConfig, workspace) -> CommandLimits:
+    """The limits a robot backend enforces on every command: the controller's (speed and
+    acceleration; its speed limit alone when it has none) and the workspace box ``(low, high)``."""
+    base = config.limits if config.limits is not None else CommandLimits(config.max_speed, None)
+    return CommandLimits(base.max_speed, base.max_acceleration, workspace)
+
+
+def emulated_robot(trial: Trial, tasks: Mapping, config: ControllerConfig, *, seed: int = 0,
+                   clock: str = "virtual") -> EmulatedUR:
+    """The session's robot through the UR backend: :class:`~lfd_ds.robots.ur.URRobot` over the
+    sim-backed :class:`~lfd_ds.robots.ur_emulator.UREmulator` of :func:`default_robot`'s UR5, with
+    :func:`robot_limits` of the controller and the tasks' box."""
+    lo = np.min([tasks[n].workspace_low for n in tasks], axis=0)
+    hi = np.max([tasks[n].workspace_high for n in tasks], axis=0)
+    emulator = UREmulator(default_robot(trial, tasks, seed=seed), clock=clock)
+    return EmulatedUR(emulator, limits=robot_limits(config, (lo, hi)))
+
+
+def live_trial(trial: Trial) -> Trial:
+    """The trial as it runs on a real arm: no simulated people, disturbances or faults (a real
+    person guides), and no targets (they are about the simulated people)."""
+    off = Expectations(false_detections=None, max_deviation_m=None, detection_latency_s=None,
+                       goal_error_m=None, wrong_switches=None, final_error_m=None)
+    return dataclasses.replace(trial, scenario=dataclasses.replace(trial.scenario, expect=off), guidances=(),
+                               disturbances=(), faults=SensorFaults(seed=trial.faults.seed),
+                               robot=RobotSpec())
+
+
+def _with_faults(robot: Robot, trial: Trial) -> Robot:
     if not trial.has_faults:
         return robot
     return FaultyRobot(robot, trial.faults, command_delay=trial.robot.command_delay,
@@ -98,7 +144,7 @@ def _with_faults(robot: SimulatedRobot, trial: Trial) -> SimulatedRobot:
 
 
 def _simulate(trial: Trial, models: dict, tasks: Mapping, config: ControllerConfig, *,
-              robot: Callable[[], SimulatedRobot], seed: int,
+              robot: Callable[[], Robot], seed: int,
               progress: Callable[[float], None] | None) -> SessionResult:
     order = candidate_tasks(trial, models)
     task = make_task(config, {n: models[n] for n in order}, initial=trial.initial_task or NULL_NAME)
@@ -110,9 +156,20 @@ def _simulate(trial: Trial, models: dict, tasks: Mapping, config: ControllerConf
         dt = sim.dt
         ctrl = make_controller(config, task, dt, workspace=(lo, hi))
         persons = [SimulatedPerson(g.goal, g.start, via=g.via, params=g.params, release=g.release)
+                   if g.turn is None else
+                   TurningPerson(g.goal, g.start, turn=g.turn, via=g.via, params=g.params,
+                                 release=g.release, turn_params=TurnParams(max_torque=g.max_torque))
                    for g in trial.guidances]
         schedule = trial.disturbance_schedule()
-        mixer = ForceMixer(schedule)
+        torques = trial.has_torques                       # something twists the tool: a 6-D wrench
+        full = config.wrench == "full"
+        six = full or torques                             # record the rotational half
+        tschedule = trial.torque_schedule() if torques else None
+        mixer = WrenchMixer(schedule, tschedule) if torques else ForceMixer(schedule)
+        simulated = isinstance(sim, SimulatedRobot)       # a real arm has real people only
+        if not simulated and (persons or trial.disturbances or trial.torque_disturbances):
+            raise ConfigError(f"scenario {trial.name!r}: simulated people and disturbances need a simulated "
+                              f"robot, found {type(sim).__name__}; run a real arm with live_trial(trial)")
         obs = sim.reset(position=trial.start_position)
         has_h = config.has_detector
         T = int(round(trial.duration / dt))
@@ -123,10 +180,14 @@ def _simulate(trial: Trial, models: dict, tasks: Mapping, config: ControllerConf
         H, E, B = np.full(T, math.nan), np.full(T, math.nan), np.zeros((T, K))
         P, PS = np.full(T, -1, dtype=int), np.zeros(T, dtype=int)
         BIAS, FU = np.full((T, 3), math.nan), z3()
+        if six:                                           # orientation, angular velocities, torques
+            QO, W, TS, WD, WT, WA, TH, TD = np.zeros((T, 4)), z3(), z3(), z3(), z3(), z3(), z3(), z3()
+        hand_t = [0.0, 0.0, 0.0]
         stop = None
         active = 0
         next_progress = 0.0
         limit2 = (config.max_speed * (1 + 1e-9)) ** 2
+        angular2 = (config.rotation.get("max_angular_speed", 0.0) * (1 + 1e-9)) ** 2
         wall0, cpu0 = time.perf_counter(), time.process_time()
         for k in range(T):
             t = obs.time
@@ -139,31 +200,59 @@ def _simulate(trial: Trial, models: dict, tasks: Mapping, config: ControllerConf
                 if active < len(persons):     # a late person starts after the previous one is done
                     persons[active].start_time = max(persons[active].start_time, t + 1.0)
             if active < len(persons):
-                hand = persons[active].update(t, xl, vl)
+                person = persons[active]
+                if torques and isinstance(person, TurningPerson):
+                    hand = person.update(t, xl, vl, obs.ee_orientation.tolist(),
+                                         obs.ee_angular_velocity.tolist())
+                    hand_t = person.torque
+                else:
+                    hand = person.update(t, xl, vl)
+                    hand_t = [0.0, 0.0, 0.0]
                 if persons[active].state != 0:
                     P[k] = active
                     PS[k] = persons[active].state
             # the hand is held over the period: a constant force unless a disturbance acts in it
             mixer.hand = (hand[0], hand[1], hand[2])
-            mixing = schedule.active_between(t, t + dt)
+            if torques:
+                mixer.hand_torque = (hand_t[0], hand_t[1], hand_t[2])
+                mixing = schedule.active_between(t, t + dt) or tschedule.active_between(t, t + dt)
+            else:
+                mixing = schedule.active_between(t, t + dt)
             if mixing:
                 sim.apply_external_force(mixer)
-            else:
-                sim.apply_external_force(hand if (hand[0] or hand[1] or hand[2]) else None)
-            # the controller sees the F/T estimate, the position and the velocity, nothing else
+            elif simulated:
+                if torques and (hand_t[0] or hand_t[1] or hand_t[2]):
+                    sim.apply_external_force([*hand, *hand_t])
+                else:
+                    sim.apply_external_force(hand if (hand[0] or hand[1] or hand[2]) else None)
+            # the controller sees the F/T estimate, the position and the velocity (with the full
+            # wrench also the torque and the orientation), nothing else
             force = obs.wrench[:3]
-            cmd = ctrl.step(x, force, v)
+            if full:
+                cmd = ctrl.step(x, obs.wrench, v, obs.ee_orientation)
+                c0, c1, c2, w0, w1, w2 = cmd.tolist()
+                if not w0 * w0 + w1 * w1 + w2 * w2 <= angular2:
+                    raise DataError(f"controller {controller!r} produced an invalid angular command "
+                                    f"{cmd[3:].tolist()} at t = {t:.3f} s")
+            else:
+                cmd = ctrl.step(x, force, v)
+                c0, c1, c2 = cmd.tolist()
             if getattr(ctrl, "stopped", False) and stop is None:
                 stop = {"t_s": round(float(t), 4), "reason": ctrl.stop_reason}
-            c0, c1, c2 = cmd.tolist()
             if not c0 * c0 + c1 * c1 + c2 * c2 <= limit2:              # also false for NaN
                 raise DataError(f"controller {controller!r} produced an invalid command {cmd.tolist()} "
                                 f"at t = {t:.3f} s")
             t_arr[k], X[k], V[k], Q[k] = t, x, v, obs.joint_positions
-            FS[k], XD[k] = force, cmd
+            FS[k], XD[k] = force, cmd[:3]
+            if six:
+                QO[k], W[k], TS[k], TH[k] = obs.ee_orientation, obs.ee_angular_velocity, obs.wrench[3:6], \
+                    hand_t
+                if full:
+                    WD[k], WT[k] = cmd[3:], ctrl.angular_task_velocity
+                    WA[k] = ctrl.angular_admittance_velocity
             xt = ctrl.task_velocity
             XT[k] = xt
-            XA[k] = cmd - xt if config.kind == "fixed-impedance" else ctrl.admittance_velocity
+            XA[k] = cmd[:3] - xt if config.kind == "fixed-impedance" else ctrl.admittance_velocity
             if has_h:
                 H[k], E[k] = ctrl.h, ctrl.energy
             elif config.kind == "fixed-admittance":
@@ -181,11 +270,19 @@ def _simulate(trial: Trial, models: dict, tasks: Mapping, config: ControllerConf
             FH[k] = hand
             if mixing:
                 FD[k] = mixer.take_mean_disturbance()
+                if torques:
+                    TD[k] = mixer.take_mean_torque()
+            if not obs.ok:                       # the robot stopped on its own (a safety stop): say so
+                stop = {"t_s": round(float(obs.time), 4),
+                        "reason": getattr(sim, "fault", None) or f"the robot reported {obs.status.value}"}
+                T = k + 1
+                break
             if progress is not None and t >= next_progress:
                 progress(t)
                 next_progress += 1.0
         loop, loop_cpu = time.perf_counter() - wall0, time.process_time() - cpu0
         faults = dict(getattr(ctrl, "faults", {}))
+        robot_loop = getattr(sim, "loop_stats", None)
     cut = slice(0, T)
     result = SessionResult(
         scenario=trial.scenario, trial=trial, controller=controller, config=config, seed=seed, dt=dt,
@@ -193,8 +290,15 @@ def _simulate(trial: Trial, models: dict, tasks: Mapping, config: ControllerConf
         joints=Q[cut], x_dot_desired=XD[cut], x_dot_task=XT[cut], x_dot_admittance=XA[cut],
         force_sensed=FS[cut], force_human=FH[cut], force_disturbance=FD[cut], h=H[cut], energy=E[cut],
         beliefs=B[cut], person=P[cut], person_state=PS[cut], force_used=FU[cut], bias=BIAS[cut], stop=stop,
-        faults=faults, timing={"loop_s": loop, "loop_cpu_s": loop_cpu, "simulated_s": T * dt})
-    result.phases = _segment(trial, persons, T * dt, attractors)
+        faults=faults, timing={"loop_s": loop, "loop_cpu_s": loop_cpu, "simulated_s": T * dt},
+        robot_loop=None if robot_loop is None else dict(robot_loop))
+    if six:
+        result.orientation, result.angular_velocity, result.torque_sensed = QO[cut], W[cut], TS[cut]
+        result.torque_human, result.torque_disturbance = TH[cut], TD[cut]
+        if full:
+            result.angular_velocity_desired, result.angular_velocity_task = WD[cut], WT[cut]
+            result.angular_velocity_admittance = WA[cut]
+    result.phases = _segment(trial, persons, T * dt, attractors, config.ds)
     return result
 
 
@@ -210,10 +314,12 @@ def candidate_tasks(trial: Trial, models: Mapping) -> list[str]:
     return [n for n in trial.tasks if n in models] + [n for n in models if n not in trial.tasks]
 
 
-def _segment(trial: Trial, persons: list[SimulatedPerson], t_end: float, attractors: Mapping) -> list[dict]:
+def _segment(trial: Trial, persons: list[SimulatedPerson], t_end: float, attractors: Mapping,
+             ds: str = "adaptive") -> list[dict]:
     """Actual phases: autonomous from the start (or a let-go) to the next first contact; guidance
-    from the first contact to the last let-go."""
-    first = trial.initial_task
+    from the first contact to the last let-go. With one DS (``ds`` "task" or "null") the robot runs
+    that DS again after every let-go, whatever the person's goal."""
+    first = None if ds == "null" else trial.initial_task
     out = [{"name": f"{first or 'hold still'} (stiff leader)", "kind": "autonomous", "task": first,
             "goal": None if first is None else [float(a) for a in attractors[first]],
             "start": 0.0}]
@@ -227,28 +333,39 @@ def _segment(trial: Trial, persons: list[SimulatedPerson], t_end: float, attract
                     "end": end, "events": [{"t": round(t, 4), "what": w} for t, w in p.events],
                     "engagements": p.engagements, "person_succeeded": p.succeeded,
                     "person_state_at_end": STATES[p.state], "profile": g.profile})
-        after = (f"{g.task} alone (proactive follower)" if g.task is not None
-                 else "held where the person left it (passive follower)")
-        out.append({"name": after, "kind": "autonomous", "task": g.task, "goal": list(g.goal), "start": end})
+        if getattr(p, "orientation_goal", None) is not None:
+            out[-1]["orientation_goal"] = [float(a) for a in p.orientation_goal]
+        if ds == "task":                           # the one DS takes the robot back to its target
+            out.append({"name": f"{first} again (stiff leader)", "kind": "autonomous", "task": first,
+                        "goal": [float(a) for a in attractors[first]], "start": end})
+            continue
+        if ds == "null":
+            task, after = None, "held where the person left it (passive follower)"
+        else:
+            task = g.task
+            after = (f"{g.task} alone (proactive follower)" if g.task is not None
+                     else "held where the person left it (passive follower)")
+        out.append({"name": after, "kind": "autonomous", "task": task, "goal": list(g.goal), "start": end})
     if "end" not in out[-1]:
         out[-1]["end"] = t_end
     return [p for p in out if p["end"] > p["start"]]
 
 
 def run_trial(trial: Trial, models: dict, tasks: Mapping, config: ControllerConfig, *, seed: int = 0,
-              gui: bool = False, reference: bool = True, robot: Callable[[], SimulatedRobot] | None = None,
+              gui: bool = False, reference: bool = True, robot: Callable[[], Robot] | None = None,
               progress: Callable[[float], None] | None = None) -> SessionResult:
     """Run a drawn :class:`~lfd_ds.experiments.trial.Trial` (and its reference) and measure it.
 
     ``models`` and ``tasks`` are mappings name -> DS / Task; see :func:`run_session`.
     """
+    config = apply_control(config, trial.scenario.control)
     used = {n: tasks[n] for n in candidate_tasks(trial, models)}
 
-    def make(with_gui: bool) -> Callable[[], SimulatedRobot]:
+    def make(with_gui: bool) -> Callable[[], Robot]:
         return robot if robot is not None else (lambda: default_robot(trial, used, gui=with_gui, seed=seed))
 
     result = _simulate(trial, models, tasks, config, robot=make(gui), progress=progress, seed=seed)
-    if reference and (trial.disturbances or trial.has_faults):
+    if reference and (trial.disturbances or trial.torque_disturbances or trial.has_faults):
         t0 = time.perf_counter()
         result.reference = _simulate(trial.without_faults(), models, tasks, config, robot=make(False),
                                      progress=None, seed=seed)
@@ -287,8 +404,10 @@ def run_session(scenario: str | Path | Scenario = "fig13", seed: int = 0, models
     adaptation_gain : float, optional
         Continuous-time gain of the task adaptation (s/m^2); default 40.
     robot : callable, optional
-        ``robot() -> SimulatedRobot``, called once per run (the reference run too); default
-        :func:`default_robot` (the simulated UR5). The scenario's faults wrap it.
+        ``robot() -> Robot``, called once per run (the reference run too); default
+        :func:`default_robot` (the simulated UR5). The scenario's faults wrap it. It must be a
+        :class:`~lfd_ds.robots.base.SimulatedRobot` when the scenario has people or disturbances
+        (:func:`emulated_robot` is one over the UR backend); a real arm runs a :func:`live_trial`.
     progress : callable, optional
         Called with the simulated time about once per simulated second.
 

@@ -25,6 +25,7 @@ from lfd_ds.actors.disturbances import (
     Wobble,
 )
 from lfd_ds.actors.person import PersonParams, person_params
+from lfd_ds.actors.turning import TurnParams
 from lfd_ds.errors import ConfigError
 from lfd_ds.experiments.scenarios import DisturbanceSpec, GuidanceSpec, RobotSpec, Scenario
 from lfd_ds.robots.faults import SensorFaults
@@ -33,6 +34,8 @@ from lfd_ds.robots.ft_sensor import FTSensorModel
 __all__ = ["Trial", "GuidanceTrial", "draw_trial"]
 
 _NOMINAL_PHASES = (0.0, 2.1, 4.2)
+#: The twisting hand's saturation when ``max_torque`` is not given (N m).
+DEFAULT_MAX_TORQUE = TurnParams().max_torque
 
 
 @dataclass(frozen=True)
@@ -52,6 +55,10 @@ class GuidanceTrial:
     params : PersonParams
     profile : str
     release : str or float
+    turn : (float, float, float) or None
+        The rotation (rad, base frame) the person also gives the tool; None: no twisting.
+    max_torque : float or None
+        The twisting hand's saturation (N m).
     """
 
     name: str
@@ -62,9 +69,11 @@ class GuidanceTrial:
     params: PersonParams
     profile: str
     release: str | float
+    turn: tuple[float, float, float] | None = None
+    max_torque: float | None = None
 
     def as_dict(self) -> dict:
-        return {
+        out = {
             "name": self.name,
             "start_s": self.start,
             "goal": list(self.goal),
@@ -74,6 +83,9 @@ class GuidanceTrial:
             "release": self.release,
             "params": self.params.as_dict(),
         }
+        if self.turn is not None:
+            out.update(turn_rad=list(self.turn), max_torque=self.max_torque)
+        return out
 
 
 @dataclass(frozen=True)
@@ -96,6 +108,8 @@ class Trial:
         Nominal noise and zeroing of the F/T chain.
     faults : SensorFaults
     robot : RobotSpec
+    torque_disturbances : tuple
+        Disturbance items read as moments about the TCP (N m): ``torque = true`` in the file.
     """
 
     scenario: Scenario
@@ -107,6 +121,7 @@ class Trial:
     sensor: FTSensorModel
     faults: SensorFaults
     robot: RobotSpec
+    torque_disturbances: tuple = ()
 
     @property
     def name(self) -> str:
@@ -125,13 +140,23 @@ class Trial:
     def has_faults(self) -> bool:
         return self.faults.any or self.robot.has_faults
 
+    @property
+    def has_torques(self) -> bool:
+        """Whether anything applies a moment to the tool (a twisting person, torque disturbances)."""
+        return bool(self.torque_disturbances) or any(g.turn is not None for g in self.guidances)
+
     def disturbance_schedule(self) -> DisturbanceSchedule:
         return DisturbanceSchedule(self.disturbances)
+
+    def torque_schedule(self) -> DisturbanceSchedule:
+        """The torque disturbances (N m) as a schedule."""
+        return DisturbanceSchedule(self.torque_disturbances)
 
     def without_faults(self) -> Trial:
         """The reference: no disturbances, no sensor or robot faults (noise and zeroing kept)."""
         return dataclasses.replace(
-            self, disturbances=(), faults=SensorFaults(seed=self.faults.seed), robot=RobotSpec()
+            self, disturbances=(), torque_disturbances=(), faults=SensorFaults(seed=self.faults.seed),
+            robot=RobotSpec()
         )
 
     def as_dict(self) -> dict:
@@ -145,7 +170,7 @@ class Trial:
                     out[k] = list(getattr(d, k))
             return out
 
-        return {
+        out = {
             "scenario": self.scenario.as_dict(),
             "seed": self.seed,
             "start_position": list(self.start_position),
@@ -156,6 +181,9 @@ class Trial:
             "faults": dataclasses.asdict(self.faults),
             "robot": dataclasses.asdict(self.robot),
         }
+        if self.torque_disturbances:
+            out["torque_disturbances"] = [dist(d) for d in self.torque_disturbances]
+        return out
 
 
 class _Draw:
@@ -292,13 +320,17 @@ def draw_trial(scenario: Scenario, seed: int | None, tasks: Mapping) -> Trial:
     guidances = []
     for g, t0, via, prm in zip(specs, g_starts, vias, params, strict=True):
         goal, task = _point(g.goal, tasks, "guidance goal")
-        guidances.append(GuidanceTrial(g.label(), max(0.0, t0), goal, task, via, prm, g.profile, g.release))
-    # the disturbances
-    items = []
+        turn = None if g.turn_deg is None else tuple(math.radians(a) for a in g.turn_deg)
+        torque = None if turn is None else (g.max_torque if g.max_torque is not None else DEFAULT_MAX_TORQUE)
+        guidances.append(GuidanceTrial(g.label(), max(0.0, t0), goal, task, via, prm, g.profile, g.release,
+                                       turn, torque))
+    # the disturbances (moments, ``torque = true``, drawn in the same order, kept apart)
+    items, moments = [], []
     for i, spec in enumerate(scenario.disturbance):
-        items += _disturbances(spec, d, fixed_rng, var, i, seed)
+        (moments if spec.torque else items).extend(_disturbances(spec, d, fixed_rng, var, i, seed))
     items = [it for it in items if it.start < scenario.duration]
     items.sort(key=lambda it: it.start)
+    moments = sorted((it for it in moments if it.start < scenario.duration), key=lambda it: it.start)
     s = scenario.sensor
     sensor = FTSensorModel(
         force_noise=s.noise, torque_noise=s.torque_noise, force_bias=s.zeroing, torque_bias=s.torque_zeroing
@@ -322,4 +354,5 @@ def draw_trial(scenario: Scenario, seed: int | None, tasks: Mapping) -> Trial:
         sensor=sensor,
         faults=faults,
         robot=scenario.robot,
+        torque_disturbances=tuple(moments),
     )

@@ -149,6 +149,7 @@ class MotionComplianceController:
         self._adaptive = hasattr(task, "step")
         self._fast_task = None if self._adaptive else getattr(task, "at_point", None)
         self._det_fast = getattr(detector, "_step_list", None)
+        self._det_motion = bool(getattr(detector, "uses_motion", False))
         self._adm_fast = admittance._step_list
         self._filter = wrench_filter
         self._bias = bias
@@ -172,6 +173,7 @@ class MotionComplianceController:
         self._xd = zero
         self._last_x = None
         self._force_used = zero
+        self._holding = False
         self.stop_reason: str | None = None
         for guard in (self._filter, self._bias):
             if guard is not None:
@@ -210,19 +212,6 @@ class MotionComplianceController:
         if self._bias is not None:
             fl = self._bias.step(fl, self._detector.h, self._detector.energy)
         self._force_used = fl
-        if self.stop_reason is not None or (self._bias is not None and self._bias.zeroing):
-            # stopped, or zeroing the sensor: hold still (the detector sees the zeroed force)
-            if self._det_fast is not None:
-                self._det_fast(fl)
-            zero = [0.0] * d
-            self._xt = self._xa = self._xd = zero
-            return np.zeros(d)
-        if self._det_fast is not None:
-            h = self._det_fast(fl)
-            f = self._detector._f
-        else:
-            h = float(self._detector.step(np.array(fl)))
-            f = _list("detector.force", self._detector.force, d)
         if x_dot_real is None:
             vr = self._xd
         else:
@@ -230,6 +219,23 @@ class MotionComplianceController:
             if not _finite(vr):
                 self._velocity_faults += 1
                 vr = self._xd
+        if self._det_motion:
+            self._detector.set_motion(vr)
+        if self.stop_reason is not None or (self._bias is not None and self._bias.zeroing):
+            # stopped, or zeroing the sensor: hold still (the detector sees the zeroed force)
+            if self._det_fast is not None:
+                self._det_fast(fl)
+            zero = [0.0] * d
+            self._xt = self._xa = self._xd = zero
+            self._holding = True
+            return np.zeros(d)
+        self._holding = False
+        if self._det_fast is not None:
+            h = self._det_fast(fl)
+            f = self._detector._f
+        else:
+            h = float(self._detector.step(np.array(fl)))
+            f = _list("detector.force", self._detector.force, d)
         if _finite(xl):
             self._last_x = xl
             xt = self._task_velocity(xl, vr, h, f)
@@ -297,6 +303,11 @@ class MotionComplianceController:
     def bias_estimate(self) -> np.ndarray | None:
         """The current sensor-offset estimate (N), or None without the bias guard."""
         return None if self._bias is None else np.array(self._bias.bias)
+
+    @property
+    def holding(self) -> bool:
+        """Whether the last tick held still on a guard (stopped, or zeroing the sensor)."""
+        return self._holding
 
     @property
     def stopped(self) -> bool:

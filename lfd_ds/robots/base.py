@@ -157,6 +157,7 @@ class SimulatedRobot(Robot, Protocol):
         """Apply a force (N, base frame) at the TCP, held until changed.
 
         A callable ``force(t)`` is evaluated at the robot's internal rate (every physics step).
-        ``None`` removes it.
+        ``None`` removes it. A simulator may also take six values, a wrench: the force, then a
+        moment about the TCP (N m, base frame), as :class:`~lfd_ds.robots.ur5.UR5Sim` does.
         """
         ...

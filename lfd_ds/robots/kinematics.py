@@ -48,6 +48,8 @@ __all__ = [
     "quat_multiply",
     "quat_conjugate",
     "rotation_error",
+    "quat_to_rotvec",
+    "rotvec_to_quat",
     "integrate_quaternion",
     "midpoint_quaternion",
     "cross3",
@@ -319,6 +321,32 @@ def _rotvec(R: np.ndarray) -> np.ndarray:
                 axis[j] = np.copysign(axis[j], R[k, j] + R[j, k])
         return angle * axis / np.linalg.norm(axis)
     return angle / (2.0 * np.sin(angle)) * v
+
+
+def quat_to_rotvec(quat: npt.ArrayLike) -> np.ndarray:
+    """Rotation vector (3,) of a unit quaternion ``(x, y, z, w)``: axis times angle, angle in
+    [0, pi] (rad); UR's ``(rx, ry, rz)`` of a TCP pose."""
+    x, y, z, w = (float(a) for a in quat)
+    if w < 0:
+        x, y, z, w = -x, -y, -z, -w
+    s = math.sqrt(x * x + y * y + z * z)
+    if s < 1e-12:
+        k = 2.0 / max(w, 1e-300)
+    else:
+        k = 2.0 * math.atan2(s, w) / s
+    return np.array([x * k, y * k, z * k])
+
+
+def rotvec_to_quat(rotvec: npt.ArrayLike) -> np.ndarray:
+    """Unit quaternion ``(x, y, z, w)`` with ``w >= 0`` of a rotation vector (3,) (rad)."""
+    rx, ry, rz = (float(a) for a in rotvec)
+    angle = math.sqrt(rx * rx + ry * ry + rz * rz)
+    if angle < 1e-12:
+        n = math.sqrt(1.0 + 0.25 * angle * angle)
+        return np.array([0.5 * rx / n, 0.5 * ry / n, 0.5 * rz / n, 1.0 / n])
+    k = math.sin(angle / 2) / angle
+    q = np.array([rx * k, ry * k, rz * k, math.cos(angle / 2)])
+    return -q if q[3] < 0 else q
 
 
 def rotation_error(q_ref: npt.ArrayLike, q: npt.ArrayLike) -> np.ndarray:

@@ -415,10 +415,11 @@ class UR5Sim:
 
         Parameters
         ----------
-        force : array-like (3,), callable, or None
+        force : array-like (3,) or (6,), callable, or None
             A constant force; or ``force(t) -> (3,)`` evaluated at the start of every physics
             step (``t`` in s, simulation time), so pulses shorter than a control period are
-            simulated correctly; ``None`` (or zeros) removes it.
+            simulated correctly; ``None`` (or zeros) removes it. Six values are a wrench: the
+            force, then a moment about the TCP (N m, base frame), as a hand twisting the tool.
         """
         self._check_open()
         if force is None:
@@ -426,9 +427,10 @@ class UR5Sim:
         elif callable(force):
             self._force, self._force_fn = None, force
         else:
-            f = _vector("external force", force, 3)
+            f = np.asarray(force, dtype=float).reshape(-1)
+            f = _vector("external force", f, 6 if f.shape == (6,) else 3)
             self._force_fn = None
-            self._force = None if not np.any(f) else (float(f[0]), float(f[1]), float(f[2]))
+            self._force = None if not np.any(f) else tuple(float(a) for a in f)
 
     # -- control -------------------------------------------------------------------------
     def _jacobian(self, q: list[float]) -> np.ndarray:
@@ -527,7 +529,11 @@ class UR5Sim:
                 # PyBullet takes the moment arm of a WORLD_FRAME force from the link's cached
                 # frame; applying it at that frame's origin makes it a pure force at the TCP
                 origin = p.getLinkState(rid, tcp, physicsClientId=cid)[4]
-                p.applyExternalForce(rid, tcp, f, origin, p.WORLD_FRAME, physicsClientId=cid)
+                if len(f) == 3:
+                    p.applyExternalForce(rid, tcp, f, origin, p.WORLD_FRAME, physicsClientId=cid)
+                else:                       # a wrench: the moment about the TCP too (base frame)
+                    p.applyExternalForce(rid, tcp, f[:3], origin, p.WORLD_FRAME, physicsClientId=cid)
+                    p.applyExternalTorque(rid, tcp, f[3:], p.WORLD_FRAME, physicsClientId=cid)
                 fx += f[0]
                 fy += f[1]
                 fz += f[2]
@@ -647,11 +653,18 @@ def _disconnect(p, cid: int) -> None:
         pass
 
 
-def _force_tuple(value) -> tuple[float, float, float] | None:
+def _force_tuple(value) -> tuple[float, ...] | None:
+    """A callable's force (3 values) or wrench (6: force, then moment about the TCP) as floats;
+    None when it is zero."""
+    if getattr(value, "__len__", None) is not None and len(value) == 6:
+        w = tuple(float(v) for v in value)
+        if not all(math.isfinite(a) for a in w):
+            raise DataError(f"external wrench callable: expected finite values, found {list(w)}")
+        return None if not any(w) else w
     try:
         fx, fy, fz = (float(v) for v in value)
     except (TypeError, ValueError) as exc:
-        raise DataError(f"external force callable: expected 3 numbers, found {value!r}") from exc
+        raise DataError(f"external force callable: expected 3 (or 6) numbers, found {value!r}") from exc
     if not (math.isfinite(fx) and math.isfinite(fy) and math.isfinite(fz)):
         raise DataError(f"external force callable: expected finite values, found {[fx, fy, fz]}")
     if fx == 0.0 and fy == 0.0 and fz == 0.0:

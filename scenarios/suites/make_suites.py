@@ -201,7 +201,7 @@ def default_suite() -> list[tuple[str, str]]:
                 variation="vibration_frequency = [10.0, 25.0]\n",
             )
         )
-    for f, amp in ((0.3, 8.0), (0.5, 10.0), (1.0, 10.0)):
+    for f, amp in ((0.2, 10.0), (0.3, 8.0), (0.5, 10.0), (1.0, 10.0)):
         add(
             scenario(
                 f"dist-wobble-{f:.1f}Hz",
@@ -309,6 +309,8 @@ def default_suite() -> list[tuple[str, str]]:
                 # the first phase is cut short by the guidance on purpose: no final error there
                 + table("expect", tasks=f'["{b}"]', recognition_time_s=2.0, final_error_m="false"))
         add((f"switch-{b}", text))
+    # -- the 6-D wrench: torques on the tool -------------------------------------------------------
+    out += torque_family()
     # -- robot -------------------------------------------------------------------------------
     for ms in (8, 24, 48):
         add(
@@ -334,6 +336,68 @@ def default_suite() -> list[tuple[str, str]]:
                 task,
             )
         )
+    return out
+
+
+def torque_family() -> list[tuple[str, str]]:
+    """The ``torque`` family: the detector on the full wrench (``[control] wrench = "full"``).
+
+    Torque impacts, a twisting vibration and a slow twisting wobble must be rejected while a
+    person's guidance (a push to reach-left) is still detected; people who turn the tool must be
+    detected and followed, and the tool must come back to its nominal orientation after the
+    let-go. The fixed baselines and the learned gate run these files on the force alone.
+    """
+    out = []
+    add = out.append
+    full = table("control", wrench='"full"')
+    back = {"final_orientation_error_deg": 1.0}
+    for nm in (10, 25):
+        add(scenario(
+            f"torque-impacts-{nm}Nm", "torque: impacts", f"{nm} N m",
+            f"trains of {nm} N m torque impacts while moving and at rest; a guidance to reach-left",
+            14.0,
+            full + guide()
+            + disturbance(kind='"impact"', start=0.6, end=2.6, rate=2.0, magnitude=float(nm), duration=0.015,
+                          torque="true")
+            + disturbance(kind='"impact"', start=9.5, end=12.5, rate=2.0, magnitude=float(nm), duration=0.015,
+                          torque="true"),
+            {"tasks": '["reach-left"]', **back}))
+    add(scenario(
+        "torque-vibration-2Nm", "torque: twisting vibration", "2 N m, 10-25 Hz",
+        "a twisting vibration of 2 N m at 10-25 Hz while moving and at rest", 10.0,
+        full + disturbance(kind='"vibration"', start=0.5, end=8.0, magnitude=2.0, frequency=15.0,
+                           direction="[0.0, 0.0, 1.0]", torque="true"),
+        {"tasks": "[]", **back}, variation="vibration_frequency = [10.0, 25.0]\n"))
+    add(scenario(
+        "torque-wobble-0.5Hz", "torque: slow twisting wobble", "2 N m at 0.5 Hz",
+        "a cable-like twisting wobble of 2 N m at 0.5 Hz at rest (below sqrt(P_d D_rot) = 2.2 N m)", 14.0,
+        full + disturbance(kind='"wobble"', start=4.5, end=12.5, magnitude=2.0, frequency=0.5,
+                           direction="[0.0, 0.0, 1.0]", torque="true"),
+        {"tasks": "[]", **back}))
+    hold = "[0.0, -0.28, 0.38]"            # retreat's attractor: the tool is turned where it is
+    for deg, axis in ((20, "vertical"), (40, "vertical"), (25, "horizontal")):
+        turn = f"[0.0, 0.0, {float(deg)}]" if axis == "vertical" else f"[{float(deg)}, 0.0, 0.0]"
+        add(scenario(
+            f"torque-turn-{deg}deg-{axis}", "torque: re-orient the tool", f"{deg} deg about the {axis}",
+            f"a person turns the tool {deg} degrees about the {axis} where it is; it turns back after the "
+            f"let-go", 24.0,
+            full + guide(goal=hold, turn_deg=turn, release='"goal"')
+            + disturbance(kind='"impact"', start=18.0, end=21.0, rate=2.0, magnitude=15.0, duration=0.015,
+                          torque="true"),
+            {"tasks": "false", "final_error_m": "false", "turn_error_deg": 5.0, **back}))
+    add(scenario(
+        "torque-turn-weak-4Nm", "torque: re-orient the tool", "weak hand, 4 N m",
+        "a weaker hand (at most 4 N m) turns the tool 30 degrees; a twist fills the tank more slowly "
+        "(tau^2 / D_rot = 8 W: 1.2 s for a 4 N m step)", 24.0,
+        full + guide(goal=hold, turn_deg="[0.0, 0.0, 30.0]", max_torque=4.0, release='"goal"'),
+        {"tasks": "false", "final_error_m": "false", "detection_latency_s": 2.0, "turn_error_deg": 5.0,
+         **back}))
+    add(scenario(
+        "torque-guide-and-turn", "torque: guide and turn", "to reach-left, 25 deg",
+        "a person guides the tool to reach-left and turns it 25 degrees on the way; the orientation "
+        "returns after the let-go while the robot finishes reach-left", 20.0,
+        full + guide(turn_deg="[0.0, 0.0, -25.0]"),
+        {"tasks": '["reach-left"]', **back}))
     return out
 
 

@@ -1,4 +1,4 @@
-"""Reproductions of the simulations of Khoramshahi & Billard (2020): Figs. 5, 6, 7, 8 and 15.
+"""Reproductions of Khoramshahi & Billard (2020): the simulations of Figs. 5, 6, 7, 8, 14 and 15, and Fig. 10.
 
 Figure-module protocol
 ----------------------
@@ -16,7 +16,9 @@ Every module listed in :data:`FIGURES` provides
 
 A module that is not part of the build (e.g. ``fig8`` before it lands) is skipped by
 :func:`available`. ``lfd-ds paper NAME --out DIR`` writes ``DIR/NAME.png`` and ``DIR/NAME.json``
-(:meth:`FigureResult.to_json`).
+(:meth:`FigureResult.to_json`). A figure whose ``PARAMS`` has a ``"models"`` entry (fig10: the
+trained task models) gets ``models=DIR`` from ``lfd-ds paper --models DIR`` (default ``OUT/models``,
+trained there when missing).
 """
 
 from __future__ import annotations
@@ -36,6 +38,8 @@ FIGURES: dict[str, str] = {
     "fig6": "lfd_ds.evaluation.paper.fig6",
     "fig7": "lfd_ds.evaluation.paper.fig7",
     "fig8": "lfd_ds.evaluation.paper.fig8",
+    "fig10": "lfd_ds.evaluation.paper.fig10",
+    "fig14": "lfd_ds.evaluation.paper.fig14",
     "fig15": "lfd_ds.evaluation.paper.fig15",
 }
 

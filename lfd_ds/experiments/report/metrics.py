@@ -52,6 +52,27 @@ releasing); a *let-go* ends a run of contact. A *detection* is ``h >= 0.5`` (:da
     RMS of ``|x' - x_t'|`` over the autonomous phases.
 ``real_time_factor``
     Simulated time / wall time of the control loop (``real_time_factor_cpu``: process CPU time).
+``robot_loop``
+    The robot backend's own loop timing, for a backend that measures it (the UR backend,
+    :attr:`~lfd_ds.robots.ur.URRobot.loop_stats`): the periods, the deadline misses and the
+    longest streak of them, and the jitter (RMS and largest ``|period - dt|``); None otherwise.
+
+The paper-figure targets, measured only when the scenario's ``[expect]`` asks for them (their
+values are in the target checks):
+
+``velocity_rms_mps`` (Fig. 11's "RMS error between desired and real")
+    ``sqrt(mean_k |x_d'(t_k) - x'(t_{k+1})|^2)`` over the whole run: the command of tick k against
+    the TCP velocity measured at the end of the period it was commanded for (the robot's one-tick
+    response), the norm of the 3-D difference, m/s.
+``handback_step_mps`` (per let-go; Fig. 12's smooth hand-back)
+    The largest tick-to-tick change ``|x_d'(t_{k+1}) - x_d'(t_k)|`` of the command from the
+    moment the hand starts letting go (its ramp-down) until 1 s after h is back at 0
+    (:data:`HANDBACK_TAIL`), or until the next contact: a hard switch from the admittance to the
+    DS would show as one step of ``|x_t'|``.
+``turn_error_deg`` (per guidance by a person who turns the tool)
+    The angle between the orientation the person wanted and the tool's at the let-go.
+``final_orientation_error_deg`` (per autonomous phase)
+    The angle between the tool's orientation at the phase's end and its nominal one (at t = 0).
 
 Targets come from the scenario's ``[expect]`` table (:class:`~lfd_ds.experiments.scenarios.Expectations`;
 defaults: 0 false detections, deviation <= 5 mm, latency <= 1 s, goal error <= 2 cm, 0 wrong
@@ -89,6 +110,11 @@ __all__ = [
     "TIME_TOLERANCE",
     "REAL_TIME_TARGET",
     "HOLD_TASKS",
+    "velocity_tracking_rms",
+    "handback_steps",
+    "turn_errors",
+    "final_orientation_errors",
+    "HANDBACK_TAIL",
 ]
 
 DETECTED = 0.5  # h counted as a detection
@@ -97,6 +123,7 @@ TIME_TOLERANCE = 0.25  # s: time shift allowed when comparing with the reference
 REAL_TIME_TARGET = 10.0  # the real-time factor the simulated session must reach
 AT_REST = 0.005  # m/s: below this the robot is at rest
 HOLD_TASKS = ("null", "hold")
+HANDBACK_TAIL = 1.0  # s after h is back at 0 that the hand-back window still covers
 RTF_METHOD = (
     "simulated time / wall time of the control loop (physics, F/T, controller, person, "
     "recording; time.perf_counter); rendering excluded"
@@ -240,6 +267,7 @@ class SessionMetrics:
     loop_wall_s: float | None
     controller_faults: dict
     stop: dict | None = None
+    robot_loop: dict | None = None
     targets: dict = field(default_factory=dict)
 
     @property
@@ -343,6 +371,7 @@ class SessionMetrics:
             "autonomous_phases": [a.to_dict() for a in self.autonomous_phases],
             "controller_faults": dict(self.controller_faults),
             "stop": self.stop,
+            "robot_loop": self.robot_loop,
             "targets": {k: v.to_dict() for k, v in self.targets.items()},
         }
 
@@ -557,6 +586,85 @@ def check_targets(m: SessionMetrics, expect: Expectations) -> dict[str, TargetCh
     return out
 
 
+def velocity_tracking_rms(res) -> float | None:
+    """RMS of ``|x_d'(t_k) - x'(t_{k+1})|`` over the run (m/s); see the module docstring."""
+    if len(res.t) < 2:
+        return None
+    d = res.x_dot_desired[:-1] - res.x_dot[1:]
+    return float(np.sqrt(np.mean(np.einsum("ij,ij->i", d, d))))
+
+
+def handback_steps(res) -> list[float]:
+    """Per let-go (a guidance phase that ends before the run does), the largest tick-to-tick change
+    of the command in the hand-back window (m/s); see the module docstring."""
+    t, xd = res.t, res.x_dot_desired
+    out = []
+    starts = [p["start"] for p in res.phases if p["kind"] == "guidance"]
+    for i, p in enumerate(p for p in res.phases if p["kind"] == "guidance"):
+        a = int(np.searchsorted(t, p["end"]))
+        if a >= len(t) - 1:                          # still in contact at the end: no hand-back
+            continue
+        released = [e["t"] for e in p.get("events", []) if e["what"] == "release" and e["t"] <= p["end"]]
+        first = int(np.searchsorted(t, released[-1])) if released else a   # the hand starts letting go
+        stop = int(np.searchsorted(t, starts[i + 1])) if i + 1 < len(starts) else len(t)
+        h = np.nan_to_num(res.h[a:stop], nan=0.0)
+        zero = np.flatnonzero(h <= 0.0)
+        back = a + (int(zero[0]) if zero.size else stop - a)
+        b = min(stop, int(np.searchsorted(t, t[min(back, len(t) - 1)] + HANDBACK_TAIL)) + 1)
+        seg = xd[max(first - 1, 0):b]
+        out.append(_r(float(np.max(np.linalg.norm(np.diff(seg, axis=0), axis=1), initial=0.0)), 5))
+    return out
+
+
+def _angle_deg(q1, q2) -> float:
+    d = abs(float(np.dot(q1, q2)) / (np.linalg.norm(q1) * np.linalg.norm(q2)))
+    return math.degrees(2.0 * math.acos(min(1.0, d)))
+
+
+def turn_errors(res) -> list[float]:
+    """Per guidance by a person who turns the tool: the angle (deg) between the wanted orientation
+    and the tool's at the let-go (or at the end)."""
+    if res.orientation is None:
+        return []
+    out = []
+    for p in res.phases:
+        if p["kind"] == "guidance" and p.get("orientation_goal") is not None:
+            k = max(0, min(int(np.searchsorted(res.t, p["end"])) - 1, len(res.t) - 1))
+            out.append(_r(_angle_deg(np.asarray(p["orientation_goal"]), res.orientation[k]), 3))
+    return out
+
+
+def final_orientation_errors(res) -> list[float] | None:
+    """Per autonomous phase: the angle (deg) between the tool's orientation at its end and at t = 0;
+    None without an orientation record."""
+    if res.orientation is None:
+        return None
+    out = []
+    for p in res.phases:
+        if p["kind"] == "autonomous":
+            k = max(0, min(int(np.searchsorted(res.t, p["end"])) - 1, len(res.t) - 1))
+            out.append(_r(_angle_deg(res.orientation[0], res.orientation[k]), 3))
+    return out
+
+
+def paper_targets(res, expect: Expectations) -> dict[str, TargetCheck]:
+    """The targets of the paper's figures that ``expect`` asks for (module docstring), measured on
+    ``res``; the others are left out."""
+    out: dict[str, TargetCheck] = {}
+    if expect.velocity_rms_mps is not None:
+        out["velocity_rms_mps"] = _check(_r(velocity_tracking_rms(res), 5), "<=", expect.velocity_rms_mps)
+    if expect.handback_step_mps is not None:
+        out["handback_step_mps"] = _check(handback_steps(res), "<=", expect.handback_step_mps)
+    if expect.turn_error_deg is not None:
+        out["turn_error_deg"] = _check(turn_errors(res), "<=", expect.turn_error_deg)
+    if expect.final_orientation_error_deg is not None:
+        errs = final_orientation_errors(res)
+        out["final_orientation_error_deg"] = (
+            TargetCheck(None, f"<= {expect.final_orientation_error_deg}", False, "no orientation record")
+            if errs is None else _check(errs, "<=", expect.final_orientation_error_deg))
+    return out
+
+
 def compute_metrics(res) -> SessionMetrics:
     """The :class:`SessionMetrics` of a :class:`~lfd_ds.experiments.result.SessionResult` (pure)."""
     t, dt, names = res.t, res.dt, list(res.task_names)
@@ -570,7 +678,7 @@ def compute_metrics(res) -> SessionMetrics:
         free = ~touch[:n] & ~contact_mask(ref.person[:n], ref.person_state[:n])
         dev, same, k = max_deviation(res.x[:n], ref.x[:n], free, int(round(TIME_TOLERANCE / dt)))
         at = None if k is None else _r(float(t[k]), 3)
-    elif not (res.trial.disturbances or res.trial.has_faults):
+    elif not (res.trial.disturbances or res.trial.torque_disturbances or res.trial.has_faults):
         dev = same = 0.0  # the run is its own reference
         at = None
     else:
@@ -612,5 +720,11 @@ def compute_metrics(res) -> SessionMetrics:
         loop_wall_s=_r(loop, 3),
         controller_faults={k: int(v) for k, v in res.faults.items()},
         stop=getattr(res, "stop", None),
+        robot_loop=getattr(res, "robot_loop", None),
     )
-    return SessionMetrics(**{**m.__dict__, "targets": check_targets(m, sc.expect)})
+    targets = check_targets(m, sc.expect)
+    extra = paper_targets(res, sc.expect)
+    if extra:                                  # before the real-time factor, which stays last
+        rtf = targets.pop("real_time_factor")
+        targets = {**targets, **extra, "real_time_factor": rtf}
+    return SessionMetrics(**{**m.__dict__, "targets": targets})

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-__all__ = ["session_lines", "target_line", "LABELS"]
+__all__ = ["session_lines", "target_line", "robot_loop_line", "LABELS"]
 
 #: Printed names of the targets.
 LABELS = {
@@ -14,6 +14,10 @@ LABELS = {
     "final_error_m": "final error per autonomous phase",
     "recognized": "recognised sequence",
     "recognition_time_s": "recognition time per guidance",
+    "velocity_rms_mps": "RMS |desired - real velocity| (m/s)",
+    "handback_step_mps": "largest command step per tick at each let-go (m/s)",
+    "turn_error_deg": "turn error at the let-go per turning guidance (deg)",
+    "final_orientation_error_deg": "orientation error per autonomous phase (deg)",
     "real_time_factor": "real-time factor",
 }
 
@@ -33,7 +37,12 @@ def target_line(key: str, e) -> str:
     if key.endswith("_m"):
         shown = ", ".join(_mm(v) for v in val) if isinstance(val, list) else _mm(val)
         parts = e.target.split()
-        target = f"{parts[0]} {1000 * float(parts[1]):g} mm" if len(parts) == 2 else e.target
+        numeric = len(parts) == 2 and parts[0] in ("<=", ">=", "==")      # not "not checked"
+        target = f"{parts[0]} {1000 * float(parts[1]):g} mm" if numeric else e.target
+    elif key.endswith(("_mps", "_deg")):
+        vals = val if isinstance(val, list) else [val]
+        shown = ", ".join("n/a" if v is None else f"{v:.4g}" for v in vals) or "none"
+        target = e.target
     else:
         if isinstance(val, list):
             shown = (
@@ -47,6 +56,15 @@ def target_line(key: str, e) -> str:
         target = e.target
     note = f"; {e.note}" if e.note else ""
     return f"  [{tag}] {LABELS.get(key, key)}: {shown} (target {target}{note})"
+
+
+def robot_loop_line(loop: dict) -> str:
+    """The robot backend's loop timing (``URRobot.loop_stats``) as one line."""
+    ms = lambda v: "n/a" if v is None else f"{1000 * v:.3f} ms"  # noqa: E731
+    return (f"robot loop: {loop['periods']} periods of {ms(loop['period_s'])}, {loop['deadline_misses']} "
+            f"deadline misses (longest streak {loop['longest_miss_streak']}, tolerance "
+            f"{ms(loop['deadline_tolerance_s'])}), jitter rms {ms(loop['jitter_rms_s'])}, "
+            f"max {ms(loop['jitter_max_s'])}")
 
 
 def session_lines(res) -> list[str]:
@@ -82,6 +100,8 @@ def session_lines(res) -> list[str]:
     lines.append(f"recognized (task switches in order): {' -> '.join(m.recognized) or 'none'}")
     if m.stop:
         lines.append(f"STOPPED at {m.stop['t_s']:.2f} s: {m.stop['reason']}")
+    if m.robot_loop:
+        lines.append(robot_loop_line(m.robot_loop))
     if m.false_detection_list:
         lines.append(
             "false detections: "
