@@ -401,7 +401,11 @@ def test_a_python_without_the_wheel_is_told_why(monkeypatch):
     with pytest.raises(MissingExtraError, match="ur-rtde") as err:
         load_rtde()
     assert "rtde_control" in str(err.value)
+    assert rtde_wheel_exists("CPython", (3, 10), "linux", "x86_64")
     assert rtde_wheel_exists("CPython", (3, 11), "linux", "x86_64")
+    assert rtde_wheel_exists("CPython", (3, 11), "win32", "AMD64")
+    assert not rtde_wheel_exists("CPython", (3, 9), "linux", "x86_64")
+    assert not rtde_wheel_exists("CPython", (3, 11), "linux", "aarch64")
     assert rtde_wheel_exists("CPython", (3, 12), "linux", "x86_64")
     assert not rtde_wheel_exists("CPython", (3, 13), "linux", "x86_64")
     assert not rtde_wheel_exists("CPython", (3, 12), "darwin", "arm64")

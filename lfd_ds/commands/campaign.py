@@ -46,8 +46,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--detector",
         choices=list(DETECTOR_KINDS),
-        help=f"guidance detector of the proposed controller in the list (default {DEFAULT_DETECTOR}; 'all' "
-        "runs both)",
+        help=f"guidance detector of the proposed controller in the list (default {DEFAULT_DETECTOR}; "
+        "--controller all runs both)",
     )
     parser.add_argument("--jobs", type=int, help="local worker processes (default: one per core)")
     parser.add_argument("--scheduler", help="address of a Dask distributed scheduler (extra 'dist')")

@@ -17,9 +17,12 @@ __all__ = ["connect", "load_rtde", "rtde_wheel_exists"]
 
 
 def rtde_wheel_exists(implementation: str, version: tuple[int, int], system: str, machine: str) -> bool:
-    """Whether ur-rtde 1.6 ships a wheel for this interpreter: CPython 3.11 or 3.12 on linux x86_64."""
-    return (implementation == "CPython" and (3, 11) <= tuple(version)[:2] <= (3, 12)
-            and system.startswith("linux") and machine in ("x86_64", "AMD64"))
+    """Whether ur-rtde 1.6 ships a wheel for this interpreter: CPython 3.10-3.12 on linux x86_64 or
+    64-bit Windows (the 1.6.5 files on PyPI)."""
+    if implementation != "CPython" or not (3, 10) <= tuple(version)[:2] <= (3, 12):
+        return False
+    return ((system.startswith("linux") and machine == "x86_64")
+            or (system in ("win32", "windows") and machine.upper() in ("AMD64", "X86_64")))
 
 
 def load_rtde():
@@ -38,7 +41,7 @@ def load_rtde():
         here = f"{impl} {version[0]}.{version[1]} on {sys.platform} {platform.machine()}"
         how = ("install it with pip install 'lfd-ds[ur]'"
                if rtde_wheel_exists(impl, version, sys.platform, platform.machine()) else
-               "ur-rtde 1.6 has wheels for CPython 3.11 and 3.12 on linux x86_64 only; use one of those "
+               "ur-rtde 1.6 has wheels for CPython 3.10-3.12 on linux x86_64 and Windows; use one of those "
                "Pythons (or build ur_rtde from source)")
         raise MissingExtraError(f"a UR robot needs the package ur-rtde (modules rtde_control and "
                                 f"rtde_receive), which is not importable on {here}; {how}") from exc
