@@ -288,3 +288,16 @@ def test_logs_round_trip_with_their_labels(tmp_path):
     np.testing.assert_allclose(back["force"], tr["force"])
     with pytest.raises(DataError):
         load_logs(tmp_path / "empty")
+
+
+def test_the_force_gate_is_trained_and_scored_on_force_scenarios_only():
+    from lfd_ds.experiments.campaign import load_suite
+    from lfd_ds.experiments.detection import HELD_OUT_FAMILIES, force_scenarios
+
+    suite = load_suite("default")
+    kept = force_scenarios(suite)
+    assert all(s.control.wrench == "force" for s in kept)
+    dropped = {s.family for s in suite} - {s.family for s in kept}
+    assert dropped and all(f.startswith("torque") for f in dropped)
+    # the shipped classifier's training set: the force scenarios minus the held-out family
+    assert len([s for s in kept if s.family not in HELD_OUT_FAMILIES]) == 48

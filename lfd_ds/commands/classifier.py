@@ -16,6 +16,7 @@ from lfd_ds.experiments.detection import (
     HELD_OUT_FAMILIES,
     TRAIN_SEEDS,
     evaluate_classifier,
+    force_scenarios,
     generate_traces,
     load_logs,
     save_logs,
@@ -135,7 +136,8 @@ def run(args: argparse.Namespace) -> int:
         print(f"wrote {path}")
         return 0
     clf = load_classifier(args.classifier or default_classifier_path())
-    traces = generate_traces(load_suite(args.suite), args.seeds, _models(args), jobs=args.jobs)
+    scenarios = force_scenarios(load_suite(args.suite))
+    traces = generate_traces(scenarios, args.seeds, _models(args), jobs=args.jobs)
     ev = evaluate_classifier(
         clf, traces, tank=LEARNED_TANK, gate=LEARNED_GATE, reference_tank=DETECTOR, held_out=args.held_out
     )

@@ -49,6 +49,7 @@ __all__ = [
     "gated_h",
     "tank_h",
     "HELD_OUT_FAMILIES",
+    "force_scenarios",
     "TRAIN_SEEDS",
     "EVAL_SEEDS",
     "roc_curve",
@@ -166,6 +167,14 @@ def load_logs(folder) -> list[dict]:
     return out
 
 
+def force_scenarios(scenarios: Sequence) -> list:
+    """The scenarios the learned gate is trained and evaluated on: those that run on the force
+    alone (``[control] wrench = "force"``). The gate reads the force only, in a 6-D session too, so
+    the torque family's people who only turn the tool (a guidance with no force) would teach it
+    that a still force can be a guidance, and would be counted as its misses."""
+    return [s for s in scenarios if s.control.wrench == "force"]
+
+
 def train_classifier(
     suite: str = "default",
     models_dir: str = "",
@@ -184,7 +193,7 @@ def train_classifier(
     training window). Traces of the ``held_out`` families are left out either way."""
     t0 = time.perf_counter()
     if traces is None:
-        scenarios = [s for s in load_suite(suite) if s.family not in held_out]
+        scenarios = [s for s in force_scenarios(load_suite(suite)) if s.family not in held_out]
         if not scenarios:
             raise ConfigError(f"suite {suite!r}: no scenario left after holding out {list(held_out)}")
         traces = generate_traces(scenarios, seeds, models_dir, jobs=jobs)
