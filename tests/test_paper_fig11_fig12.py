@@ -83,3 +83,20 @@ def test_the_figures_follow_the_papers_layouts(runs, tmp_path):
     assert len(plot_session_axes(runs["fig11"])) == 5   # the Fig. 13 stack, from the same panels
     with pytest.raises(ConfigError, match="panels: expected names among"):
         plot_layout_axes(runs["fig11"], panels=("role", "nothing"))
+
+
+def test_the_paper_simulations_draw_with_the_same_layout_primitives():
+    from lfd_ds.evaluation.paper import _common
+    from lfd_ds.experiments.report import layout
+    from lfd_ds.plotting import pyplot
+
+    plt = pyplot()
+    fig, ax = plt.subplots()
+    t = np.linspace(0.0, 1.0, 11)
+    a, a_e = _common.energy_panel(ax, t, np.linspace(0, 2, 11), np.linspace(0, 1, 11), 2.0, 1.0)
+    assert a.get_ylabel() == "h" and a_e.get_ylabel().startswith("E (J)")   # the session's tank panel
+    _common.shade(ax, [(0.1, 0.2, "guidance"), (0.3, 0.4, "disturbance")])
+    assert len(ax.patches) == 2
+    with pytest.raises(ConfigError, match="window kind: expected one of"):
+        layout.shade_windows(ax, [(0.0, 1.0, "bump")])
+    plt.close(fig)

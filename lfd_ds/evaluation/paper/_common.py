@@ -9,39 +9,25 @@ from pathlib import Path
 import numpy as np
 
 from lfd_ds._io import to_jsonable
+from lfd_ds.experiments.report.layout import shade_windows, tank_axes
 from lfd_ds.plotting import pyplot as _pyplot
 from lfd_ds.plotting import save_figure
 
-GUIDANCE_COLOR = "#2ca02c"     # green shade: intentional human force
-DISTURBANCE_COLOR = "#d62728"  # red shade: disturbances to reject
 FORCE_COLOR = "0.55"           # external force F_e
 HUMAN_COLOR = "#1f77b4"        # estimated human force / h
-ENERGY_COLOR = "black"
-
-PHASE_COLORS = {"guidance": GUIDANCE_COLOR, "disturbance": DISTURBANCE_COLOR}
 
 
 def shade(ax, phases: Iterable[tuple[float, float, str]], alpha: float = 0.12) -> None:
-    """Shade ``(start, stop, kind)`` time windows, kind ``"guidance"`` (green) or ``"disturbance"`` (red)."""
-    for start, stop, kind in phases:
-        ax.axvspan(start, stop, color=PHASE_COLORS[kind], alpha=alpha, lw=0)
+    """Shade ``(start, stop, kind)`` time windows as the session figures do
+    (:func:`lfd_ds.experiments.report.layout.shade_windows`)."""
+    shade_windows(ax, phases, alpha=alpha)
 
 
 def energy_panel(ax, t: np.ndarray, energy: np.ndarray, h: np.ndarray, tank_size: float,
                  trigger: float | None = None):
-    """Tank energy (left axis, black) and h (right axis, blue), as in the paper's lower panels."""
-    ax.plot(t, energy, color=ENERGY_COLOR, lw=1.2, label="E")
-    ax.axhline(tank_size, color=ENERGY_COLOR, ls="--", lw=0.8)
-    if trigger is not None:
-        ax.axhline(trigger, color=ENERGY_COLOR, ls=":", lw=0.8)
-    ax.set_ylabel("E [J]")
-    ax.set_ylim(-0.05 * tank_size, 1.1 * tank_size)
-    ax2 = ax.twinx()
-    ax2.plot(t, h, color=HUMAN_COLOR, lw=1.2, label="h")
-    ax2.set_ylabel("h", color=HUMAN_COLOR)
-    ax2.set_ylim(-0.05, 1.1)
-    ax2.tick_params(axis="y", colors=HUMAN_COLOR)
-    return ax, ax2
+    """h and the tank energy, the session figures' tank panel
+    (:func:`lfd_ds.experiments.report.layout.tank_axes`)."""
+    return tank_axes(ax, t, h=h, energy=energy, tank_size=tank_size, trigger=trigger)
 
 
 def style(ax, ylabel: str | None = None, legend: bool = True) -> None:

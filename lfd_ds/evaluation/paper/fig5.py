@@ -23,7 +23,6 @@ import numpy as np
 from lfd_ds.actors.signals import Constant, GaussianNoise, ImpulseTrain, schedule
 from lfd_ds.evaluation.paper import FigureResult, merge_params
 from lfd_ds.evaluation.paper._common import (
-    DISTURBANCE_COLOR,
     FORCE_COLOR,
     HUMAN_COLOR,
     clean,
@@ -36,6 +35,7 @@ from lfd_ds.evaluation.paper._common import (
     shade,
     style,
 )
+from lfd_ds.experiments.report.layout import DISTURBANCE_COLOR
 from lfd_ds.interaction.baselines import LowPassFilter
 from lfd_ds.interaction.detector import GuidanceDetector
 from lfd_ds.interaction.tuning import predicted_detection_time, predicted_release_time, step_detection_time

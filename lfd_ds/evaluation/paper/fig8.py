@@ -64,7 +64,6 @@ from lfd_ds.ds.analytic import PolarDS
 from lfd_ds.evaluation.paper import FigureResult, merge_params
 from lfd_ds.evaluation.paper._common import (
     FORCE_COLOR,
-    GUIDANCE_COLOR,
     HUMAN_COLOR,
     clean,
     energy_panel,
@@ -76,6 +75,7 @@ from lfd_ds.evaluation.paper._common import (
     save,
     style,
 )
+from lfd_ds.experiments.report.layout import GUIDANCE_COLOR
 from lfd_ds.experiments.rollout import Rollout, rollout
 from lfd_ds.interaction.adaptation import TaskAdaptation
 from lfd_ds.interaction.admittance import Admittance

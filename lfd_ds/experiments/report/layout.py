@@ -25,6 +25,11 @@ green, disturbances red):
 of a run from what it has (task adaptation: Fig. 13; one DS: Fig. 12; the null DS: Fig. 11; a
 rotational record adds the torque, angular-velocity and orientation panels), and :func:`draw`
 stacks any list of panels into a figure.
+
+The drawing primitives under the panels work on plain arrays, so the paper's simulated figures
+(:mod:`lfd_ds.evaluation.paper`, Figs. 5-8) draw with them too: :func:`shade_windows` (guidance
+green, disturbance red, the colours :data:`GUIDANCE_COLOR` and :data:`DISTURBANCE_COLOR`) and
+:func:`tank_axes` (h and the tank energy E with E_t and E_m on a twin axis).
 """
 
 from __future__ import annotations
@@ -37,7 +42,8 @@ from lfd_ds.errors import ConfigError
 from lfd_ds.plotting import pyplot
 
 __all__ = ["LAYOUTS", "PANELS", "HEIGHTS", "ROTATIONAL_PANELS", "layout_for", "draw", "shade", "roles",
-           "ROLES", "TASK_COLORS", "task_color", "AXIS_COLORS", "figure_size"]
+           "ROLES", "TASK_COLORS", "task_color", "AXIS_COLORS", "figure_size", "shade_windows", "tank_axes",
+           "GUIDANCE_COLOR", "DISTURBANCE_COLOR", "PHASE_ALPHA"]
 
 #: Colours of the tasks in every picture.
 TASK_COLORS = {"null": "0.6", "retreat": "tab:blue", "reach-left": "tab:orange", "reach-right": "tab:green"}
@@ -47,6 +53,12 @@ ROLES = ("stiff leader", "compliant", "passive follower", "proactive follower")
 _ROLE_COLORS = ("0.85", "#fde0a0", "#f6a96b", "#7fc97f")
 #: Colours of the x, y, z components.
 AXIS_COLORS = ("tab:red", "tab:green", "tab:blue")
+#: Shading of the time windows: a person in contact (green) and a disturbance (red).
+GUIDANCE_COLOR = "tab:green"
+DISTURBANCE_COLOR = "tab:red"
+#: Default opacity of each kind of window.
+PHASE_ALPHA = {"guidance": 0.12, "disturbance": 0.25}
+_PHASE_COLORS = {"guidance": GUIDANCE_COLOR, "disturbance": DISTURBANCE_COLOR}
 
 #: Panel stacks of the paper's robot figures (Figs. 11, 12, 13).
 LAYOUTS = {
@@ -89,13 +101,38 @@ def roles(res) -> np.ndarray:
     return np.where(pro, 3, out)
 
 
+def shade_windows(ax, windows, alpha: float | None = None) -> None:
+    """Shade ``(start, stop, kind)`` time windows, kind ``"guidance"`` (green) or ``"disturbance"``
+    (red), at ``alpha`` (default :data:`PHASE_ALPHA` of the kind)."""
+    for start, stop, kind in windows:
+        if kind not in _PHASE_COLORS:
+            raise ConfigError(f"window kind: expected one of {sorted(_PHASE_COLORS)}, found {kind!r}")
+        a = PHASE_ALPHA[kind] if alpha is None else alpha
+        ax.axvspan(start, stop, color=_PHASE_COLORS[kind], alpha=a, lw=0)
+
+
 def shade(ax, res) -> None:
-    """Guidance phases green, disturbances (forces and moments) red."""
-    for p in res.phases:
-        if p["kind"] == "guidance":
-            ax.axvspan(p["start"], p["end"], color="tab:green", alpha=0.12, lw=0)
-    for d in (*res.trial.disturbances, *getattr(res.trial, "torque_disturbances", ())):
-        ax.axvspan(d.start, max(d.end, d.start + 0.08), color="tab:red", alpha=0.25, lw=0)
+    """Guidance phases green, disturbances (forces and moments) red (:func:`shade_windows`)."""
+    windows = [(p["start"], p["end"], "guidance") for p in res.phases if p["kind"] == "guidance"]
+    windows += [(d.start, max(d.end, d.start + 0.08), "disturbance")
+                for d in (*res.trial.disturbances, *getattr(res.trial, "torque_disturbances", ()))]
+    shade_windows(ax, windows)
+
+
+def tank_axes(ax, t, *, h, energy, tank_size: float, trigger: float | None = None):
+    """h on ``ax`` (blue, [0, 1]) and the tank energy E on a twin axis (black), with E_m dashed and
+    E_t dotted: the tank panel of every figure. Returns ``(ax, ax_energy)``."""
+    ax.plot(t, h, color="tab:blue", lw=1.2, label="h")
+    ax.set_ylim(-0.05, 1.08)
+    ax.set_ylabel("h")
+    ax_e = ax.twinx()
+    ax_e.plot(t, energy, color="k", lw=0.9, label="tank energy E")
+    if trigger is not None:
+        ax_e.axhline(trigger, color="k", ls=":", lw=0.7)
+    ax_e.axhline(tank_size, color="k", ls="--", lw=0.7)
+    ax_e.set_ylim(-0.05 * tank_size, tank_size * 1.08)
+    ax_e.set_ylabel("E (J); E_t dotted, E_m dashed", fontsize=8)
+    return ax, ax_e
 
 
 def _legend(ax, **kw) -> None:
@@ -152,24 +189,21 @@ def torque_panel(ax, res) -> None:
 
 
 def tank_panel(ax, res) -> None:
-    t = res.t
-    if np.all(np.isnan(res.h)):
-        _empty(ax, "no guidance detection (every force passes)")
-    else:
-        ax.plot(t, res.h, color="tab:blue", lw=1.2, label="h")
-    ax.set_ylim(-0.05, 1.08)
-    ax.set_ylabel("h")
-    if not np.all(np.isnan(res.energy)) and res.config.has_detector:
-        det = res.config.detector
-        ax_e = ax.twinx()
-        ax_e.plot(t, res.energy, color="k", lw=0.9, label="tank energy E")
-        ax_e.axhline(det["trigger"], color="k", ls=":", lw=0.7)
-        ax_e.axhline(det["tank_size"], color="k", ls="--", lw=0.7)
-        ax_e.set_ylim(-0.2, det["tank_size"] * 1.08)
-        ax_e.set_ylabel("E (J); E_t dotted, E_m dashed", fontsize=8)
-        lines = ax.get_lines()[:1] + ax_e.get_lines()[:1]
-        ax.legend(lines, [ln.get_label() for ln in lines], loc="upper left", bbox_to_anchor=(1.06, 1),
-                  fontsize=8, frameon=False)
+    has_h = not np.all(np.isnan(res.h))
+    if not has_h or np.all(np.isnan(res.energy)) or not res.config.has_detector:
+        if has_h:                                   # a fixed admittance: h = 1, no tank
+            ax.plot(res.t, res.h, color="tab:blue", lw=1.2, label="h")
+        else:
+            _empty(ax, "no guidance detection (every force passes)")
+        ax.set_ylim(-0.05, 1.08)
+        ax.set_ylabel("h")
+        return
+    det = res.config.detector
+    ax, ax_e = tank_axes(ax, res.t, h=res.h, energy=res.energy, tank_size=det["tank_size"],
+                         trigger=det["trigger"])
+    lines = ax.get_lines()[:1] + ax_e.get_lines()[:1]
+    ax.legend(lines, [ln.get_label() for ln in lines], loc="upper left", bbox_to_anchor=(1.06, 1),
+              fontsize=8, frameon=False)
 
 
 def belief_panel(ax, res) -> None:
