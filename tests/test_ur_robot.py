@@ -46,6 +46,7 @@ class FakeArm:
         self.t = 100.0
         self.dt = dt
         self.late = 0.0                        # extra time per period (a slow client)
+        self.stamp = None                      # a robot timestamp stuck here (a stalled receive side)
         self.pose = [0.0, -0.45, 0.30, *TOOL_DOWN_ROTVEC]
         self.wrench = [0.0] * 6
         self.noise = 0.0
@@ -55,7 +56,8 @@ class FakeArm:
                             initPeriod=lambda: datetime.timedelta(seconds=self.t),
                             waitPeriod=self._wait)
         r = strict_autospec(rtde_receive.RTDEReceiveInterface,
-                            getTimestamp=lambda: self.t, getActualTCPPose=lambda: list(self.pose),
+                            getTimestamp=lambda: self.t if self.stamp is None else self.stamp,
+                            getActualTCPPose=lambda: list(self.pose),
                             getActualTCPForce=self._force, getSafetyStatusBits=lambda: self.bits)
         for name in ("speedL", "speedStop", "setWatchdog", "kickWatchdog", "zeroFtSensor", "isConnected",
                      "isProgramRunning", "reuploadScript"):
@@ -273,6 +275,10 @@ def _slow_client(arm):
     arm.late = 0.004                                          # 12 ms periods, deadline 8 + 2 ms
 
 
+def _frozen_state(arm):
+    arm.stamp = arm.t                                         # the state stops updating
+
+
 def _left_the_box(arm):
     arm.pose[1] = BOX[1][1] + 0.03                           # 3 cm beyond the y face
 
@@ -289,6 +295,7 @@ FAULTS = {
     "out-of-range wrench": (_huge_wrench, RobotStatus.FAULT, "non-finite or out of range", 13),
     "missed deadlines": (_slow_client, RobotStatus.FAULT, "in a row missed", 5),
     "left the workspace": (_left_the_box, RobotStatus.FAULT, "left the workspace", 1),
+    "stale state": (_frozen_state, RobotStatus.FAULT, "stopped updating", 3),
 }
 
 

@@ -33,7 +33,8 @@ on the simulated UR5 then run on the arm. What it does with the two interfaces:
   emergency stop, a lost connection (or an interface call that fails), a control script that
   stopped running (its watchdog, a stop on the pendant), a wrench that is non-finite or out of
   range (``|F| > max_force`` or ``|M| > max_torque``) for longer than ``wrench_fault_time``, a
-  streak of ``miss_streak`` missed deadlines, or a TCP more than ``workspace_margin`` outside the
+  streak of ``miss_streak`` missed deadlines, a state whose timestamp stops advancing for
+  ``stale_periods`` periods, or a TCP more than ``workspace_margin`` outside the
   workspace box: each calls ``speedStop(stop_deceleration)`` at once, sets
   :attr:`~URRobot.status` and :attr:`~URRobot.fault` (a clear message), returns the observation
   with that status, and every later :meth:`~URRobot.step` raises
@@ -167,6 +168,10 @@ class URRobot:
         A period longer than ``dt`` plus this missed its deadline (s); default ``dt / 4``.
     miss_streak : int
         This many missed deadlines in a row stop the arm.
+    stale_periods : int
+        This many control periods in a row whose state carries no newer robot timestamp (the
+        receive side stopped updating while the connection looks alive) stop the arm: the
+        controller would otherwise act on an old position and wrench.
     workspace_margin : float
         The TCP more than this outside the workspace box stops the arm (m).
     approach_speed : float
@@ -197,7 +202,7 @@ class URRobot:
                  limits: CommandLimits | None = None, series: str | None = None,
                  max_angular_speed: float = 0.5, watchdog_hz: float = 25.0, stop_deceleration: float = 4.0,
                  max_force: float = 300.0, max_torque: float = 30.0, wrench_fault_time: float = 0.1,
-                 deadline_tolerance: float | None = None, miss_streak: int = 5,
+                 deadline_tolerance: float | None = None, miss_streak: int = 5, stale_periods: int = 3,
                  workspace_margin: float = 0.02,
                  approach_speed: float = 0.05, zero_time: float = 0.3, zero_tolerance: float = 3.0,
                  speed_time: float = 0.0):
@@ -223,6 +228,11 @@ class URRobot:
         self.max_torque = _positive("max_torque", max_torque)
         self.wrench_fault_time = _positive("wrench_fault_time", wrench_fault_time, allow_zero=True)
         self.miss_streak = miss_streak
+        if not (isinstance(stale_periods, int) and stale_periods >= 1):
+            raise ConfigError(f"URRobot.stale_periods: expected an integer >= 1, found {stale_periods!r}")
+        self.stale_periods = stale_periods
+        self._stamp: float | None = None
+        self._stale = 0
         self.workspace_margin = _positive("workspace_margin", workspace_margin, allow_zero=True)
         self.approach_speed = _positive("approach_speed", approach_speed)
         self.zero_time = _positive("zero_time", zero_time)
@@ -490,6 +500,7 @@ class URRobot:
         self.fault = None
         self._prev = [0.0, 0.0, 0.0]
         self._bad_wrench = 0.0
+        self._stamp, self._stale = None, 0
         self.timing.reset()
         obs = self._observe(0.0)
         if not obs.ok:
@@ -571,6 +582,15 @@ class URRobot:
         if len(pose) != 6 or len(speed) != 6 or not all(math.isfinite(a) for a in (*pose, *speed)):
             return self._halt(RobotStatus.FAULT, f"the robot reported an invalid TCP pose {pose} or speed "
                                                  f"{speed}")
+        if period > 0.0 and self._stamp is not None and not stamp > self._stamp:
+            self._stale += 1
+            if self._stale >= self.stale_periods:
+                return self._halt(RobotStatus.FAULT, f"the robot state stopped updating: its timestamp "
+                                                     f"stayed at {stamp:.3f} s for {self._stale} control "
+                                                     f"periods (RTDE receive stalled?)")
+        elif period > 0.0:
+            self._stale = 0
+        self._stamp = stamp if self._stamp is None else max(self._stamp, stamp)
         self._raw = raw
         wrench = raw - self._offset
         self._last = Observation(
