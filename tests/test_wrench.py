@@ -206,3 +206,39 @@ def test_torque_session_meets_its_targets_and_force_mode_ignores_the_twist(task_
     assert f.metrics.detection_status == ["missed"]
     angle = np.degrees(2 * np.arccos(np.minimum(1.0, np.abs(f.orientation @ f.orientation[0]))))
     assert angle.max() < 0.5
+
+
+def test_the_bias_guard_keeps_the_offset_in_the_sensor_frame_when_the_tool_turns():
+    """An F/T offset is fixed in the sensor: after the tool turns 40 degrees, a base-frame
+    estimate is off by 2 |b| sin(20 deg); the sensor-frame estimate removes it exactly."""
+    from lfd_ds.ds.orientation import rotation_matrix
+    from lfd_ds.interaction.admittance import Admittance
+    from lfd_ds.interaction.bias import BiasEstimator
+    from lfd_ds.interaction.controller import MotionComplianceController
+    from lfd_ds.interaction.detector import GuidanceDetector
+
+    dt = 0.008
+    b_s = np.array([0.6, -0.2, 0.4])                      # the sensor's offset (N, sensor frame)
+    half = math.radians(40.0) / 2.0
+    turned = [0.0, 0.0, math.sin(half), math.cos(half)]  # 40 degrees about z
+
+    def used_after_turn(sensor_frame: bool) -> np.ndarray:
+        ctl = MotionComplianceController(lambda x: np.zeros(3), GuidanceDetector(dt=dt, dim=3, **DETECTOR),
+                                         Admittance(6.0, 60.0, dt, dim=3),
+                                         bias=BiasEstimator(3, dt))
+        for _ in range(200):                                # zeroing at the nominal orientation
+            if sensor_frame:
+                ctl.set_sensor_rotation(rotation_matrix([0.0, 0.0, 0.0, 1.0]))
+            ctl.step(np.zeros(3), b_s)
+        R = np.array(rotation_matrix(turned))
+        if sensor_frame:
+            ctl.set_sensor_rotation(R)
+        ctl.step(np.zeros(3), R @ b_s)                    # the same offset, seen from the turned sensor
+        return ctl.force_used
+
+    np.testing.assert_allclose(used_after_turn(True), 0.0, atol=1e-9)
+    off = np.linalg.norm(used_after_turn(False))
+    assert off > 0.4      # 2 |b_s| sin(20 deg) = 0.51 N on the force, without the sensor frame
+    with pytest.raises(DataError, match="3x3"):
+        MotionComplianceController(lambda x: np.zeros(3), GuidanceDetector(dt=dt, dim=3, **DETECTOR),
+                                   Admittance(6.0, 60.0, dt, dim=3)).set_sensor_rotation([[1.0, 0.0]])

@@ -33,7 +33,7 @@ import numpy.typing as npt
 
 from lfd_ds.errors import ConfigError, DataError
 
-__all__ = ["OrientationDS", "rotation_vector", "rotation_angle"]
+__all__ = ["OrientationDS", "rotation_vector", "rotation_angle", "rotation_matrix"]
 
 
 def rotation_vector(q_to: Sequence[float], q: Sequence[float]) -> list[float]:
@@ -60,6 +60,14 @@ def rotation_vector(q_to: Sequence[float], q: Sequence[float]) -> list[float]:
     s = math.sqrt(ex * ex + ey * ey + ez * ez)
     k = 2.0 if s < 1e-12 else 2.0 * math.atan2(s, ew) / s
     return [k * ex, k * ey, k * ez]
+
+
+def rotation_matrix(q: Sequence[float]) -> list[list[float]]:
+    """The 3x3 rotation matrix (nested lists) of a quaternion ``(x, y, z, w)``, normalised first."""
+    x, y, z, w = _unit_quaternion("q", q)
+    return [[1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y - z * w), 2.0 * (x * z + y * w)],
+            [2.0 * (x * y + z * w), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z - x * w)],
+            [2.0 * (x * z - y * w), 2.0 * (y * z + x * w), 1.0 - 2.0 * (x * x + y * y)]]
 
 
 def rotation_angle(q_to: Sequence[float], q: Sequence[float]) -> float:

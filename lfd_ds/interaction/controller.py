@@ -153,6 +153,7 @@ class MotionComplianceController:
         self._adm_fast = admittance._step_list
         self._filter = wrench_filter
         self._bias = bias
+        self._sensor_rotation: list[list[float]] | None = None
         self._limits = limits
         self._guided_task = bool(getattr(task, "uses_guidance", False))
         self._guided_fast = getattr(task, "_step_list", None) if self._guided_task else None
@@ -210,7 +211,13 @@ class MotionComplianceController:
                 self.stop_reason = (f"F/T sensor unusable: no valid force sample for "
                                     f"{self._filter.dark_time:.3f} s")
         if self._bias is not None:
-            fl = self._bias.step(fl, self._detector.h, self._detector.energy)
+            R = self._sensor_rotation
+            if R is None:
+                fl = self._bias.step(fl, self._detector.h, self._detector.energy)
+            else:        # the offset lives in the sensor's frame: estimate and remove it there
+                fs = [R[0][i] * fl[0] + R[1][i] * fl[1] + R[2][i] * fl[2] for i in range(3)]
+                fs = self._bias.step(fs, self._detector.h, self._detector.energy)
+                fl = [R[i][0] * fs[0] + R[i][1] * fs[1] + R[i][2] * fs[2] for i in range(3)]
         self._force_used = fl
         if x_dot_real is None:
             vr = self._xd
@@ -299,10 +306,36 @@ class MotionComplianceController:
         """The force the detector got on the last tick, after the guards (N), shape (d,)."""
         return np.array(self._force_used)
 
+    def set_sensor_rotation(self, rotation) -> None:
+        """Tell the bias guard the F/T sensor's orientation for the next :meth:`step`.
+
+        ``rotation`` is the 3x3 rotation from the sensor's (tool) frame to the base frame, or
+        None (default: the orientation is held, so the base frame serves). An F/T offset is fixed
+        in the sensor's frame; when the tool turns (a 6-D session), the bias estimate is kept in
+        that frame and the force is corrected there: ``F - R b_s``. The correction is still the
+        subtraction of a bounded offset estimate from the force, so the argument in
+        :mod:`lfd_ds.interaction.bias` holds unchanged (h in [0, 1], the admittance law intact).
+        """
+        if rotation is None:
+            self._sensor_rotation = None
+            return
+        try:
+            R = [[float(a) for a in row] for row in rotation]
+        except (TypeError, ValueError) as exc:
+            raise DataError(f"rotation: expected a 3x3 matrix, found {type(rotation).__name__}") from exc
+        if self._dim != 3 or len(R) != 3 or any(len(row) != 3 for row in R) or not all(
+                math.isfinite(a) for row in R for a in row):
+            raise DataError(f"rotation: expected a finite 3x3 matrix for a 3-D controller, found {R} "
+                            f"(dimension {self._dim})")
+        self._sensor_rotation = R
+
     @property
     def bias_estimate(self) -> np.ndarray | None:
-        """The current sensor-offset estimate (N), or None without the bias guard."""
-        return None if self._bias is None else np.array(self._bias.bias)
+        """The current sensor-offset estimate (N, base frame), or None without the bias guard."""
+        if self._bias is None:
+            return None
+        b = np.array(self._bias.bias)
+        return b if self._sensor_rotation is None else np.asarray(self._sensor_rotation) @ b
 
     @property
     def holding(self) -> bool:

@@ -36,7 +36,7 @@ import math
 import numpy as np
 import numpy.typing as npt
 
-from lfd_ds.ds.orientation import OrientationDS
+from lfd_ds.ds.orientation import OrientationDS, rotation_matrix
 from lfd_ds.errors import ConfigError, DataError
 from lfd_ds.interaction._tank import clamp_norm
 from lfd_ds.interaction.admittance import Admittance
@@ -87,6 +87,7 @@ class WrenchComplianceController:
     def reset(self) -> None:
         """Reset both halves (a DS without a given target forgets the nominal orientation)."""
         self._translation.reset()
+        self._translation.set_sensor_rotation(None)
         self._rotation.reset()
         zero = [0.0, 0.0, 0.0]
         self._wt = self._wa = self._wd = zero
@@ -112,6 +113,10 @@ class WrenchComplianceController:
         if len(w) != 6:
             raise DataError(f"wrench: expected shape (6,), found {len(w)} values")
         self._detector.set_torque(w[3:])
+        q = None if orientation is None else [float(a) for a in orientation]
+        valid = q is not None and len(q) == 4 and all(math.isfinite(a) for a in q) and any(q)
+        if valid:        # the bias guard keeps the F/T offset in the sensor's (tool) frame
+            self._translation.set_sensor_rotation(rotation_matrix(q))
         v = self._translation.step(x, w[:3], x_dot_real)
         zero = [0.0, 0.0, 0.0]
         if self._translation.holding:
@@ -120,8 +125,7 @@ class WrenchComplianceController:
             return np.concatenate([v, np.zeros(3)])
         h = self._detector.h
         wa = self._rot_fast(self._detector.torque_list, h, None, None, None)
-        q = None if orientation is None else [float(a) for a in orientation]
-        if q is None or len(q) != 4 or not all(math.isfinite(a) for a in q):
+        if not valid:
             self._orientation_faults += 1
             wt = zero
         else:
