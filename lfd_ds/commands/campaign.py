@@ -22,7 +22,7 @@ from lfd_ds.experiments.report.campaign import plot_campaign, write_summary
 
 SUMMARY = "stress campaign: a suite of scenarios x seeds x controllers, locally or on a Dask cluster"
 EXAMPLES = """\
-  lfd-ds campaign --suite smoke --out camp_smoke                 about a minute on 2 cores
+  lfd-ds campaign --suite smoke --out camp_smoke                 about 20 s on 2 cores
   lfd-ds campaign --suite default --seeds 3 --controller all --out camp
   lfd-ds campaign --suite my_scenarios/ --seeds 5 --jobs 4 --out camp2
   lfd-ds campaign --suite default --scheduler tcp://10.0.0.5:8786 --out camp   runs on a Dask cluster
