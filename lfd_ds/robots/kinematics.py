@@ -33,6 +33,7 @@ from typing import NamedTuple
 import numpy as np
 import numpy.typing as npt
 
+from lfd_ds.ds.orientation import rotation_vector
 from lfd_ds.errors import ConfigError
 
 __all__ = [
@@ -355,17 +356,7 @@ def rotation_error(q_ref: npt.ArrayLike, q: npt.ArrayLike) -> np.ndarray:
     Rotating the current orientation ``q`` by this vector (as an angular velocity times
     one second) reaches ``q_ref``; the shortest way is taken (sign of the quaternion).
     """
-    x1, y1, z1, w1 = (float(v) for v in q_ref)
-    x2, y2, z2, w2 = (-float(q[0]), -float(q[1]), -float(q[2]), float(q[3]))
-    ex = w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2
-    ey = w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2
-    ez = w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2
-    ew = w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2
-    if ew < 0:
-        ex, ey, ez, ew = -ex, -ey, -ez, -ew
-    s = math.sqrt(ex * ex + ey * ey + ez * ez)
-    k = 2.0 if s < 1e-12 else 2.0 * math.atan2(s, ew) / s
-    return np.array([k * ex, k * ey, k * ez])
+    return np.array(rotation_vector(q_ref, q))       # the orientation DS's log map, one formula
 
 
 def integrate_quaternion(q: npt.ArrayLike, rotvec: npt.ArrayLike) -> np.ndarray:
