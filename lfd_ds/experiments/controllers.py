@@ -78,7 +78,8 @@ task's DS alone, or the null DS), the composition, and the wrench:
   10 / 15 = 2/3 1/s, the authors' rotational coupling spring over its damping, at most 0.5 rad/s)
   brings the tool back to the orientation of the start when h returns to 0 (eq. 1 for the
   rotation; :mod:`lfd_ds.interaction.wrench_controller`). The guards (spike filter, bias
-  estimate) act on the force; the torque has the range check. Default ``"force"``: the
+  estimate) act on the force, the bias estimate in the sensor's frame (the tool turns, and an F/T
+  offset turns with it); the torque has the range check. Default ``"force"``: the
   orientation is held and torques are ignored, as before.
 
 Comparison controllers (``--compare``), the same task adaptation and limits, no detection:
