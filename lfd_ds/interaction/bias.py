@@ -176,9 +176,29 @@ class BiasEstimator:
     def zeroing(self) -> bool:
         return self._k < self.startup_ticks
 
-    def step(self, force: Sequence[float], h: float, energy: float = 0.0) -> list[float]:
+    def estimate(self, rotation: Sequence[Sequence[float]] | None = None) -> list[float]:
+        """The estimate in the base frame: :attr:`bias` turned by ``rotation`` (see :meth:`step`)."""
+        b = self.bias
+        if rotation is None:
+            return list(b)
+        R = rotation
+        return [R[i][0] * b[0] + R[i][1] * b[1] + R[i][2] * b[2] for i in range(3)]
+
+    def step(self, force: Sequence[float], h: float, energy: float = 0.0,
+             rotation: Sequence[Sequence[float]] | None = None) -> list[float]:
         """Update with one (filtered, finite) force sample and the detector's previous h and tank
-        energy (J); returns ``F - b``."""
+        energy (J); returns ``F - b``.
+
+        ``rotation`` (3x3, sensor frame to base frame; None: the frames agree) keeps the estimate
+        in the sensor's frame, where an F/T offset is fixed: the force is turned into that frame,
+        corrected there and turned back, so a tool that turns does not turn a zeroed offset into a
+        force. Turning is norm-preserving, so the quiet tests and the argument above are unchanged.
+        """
+        if rotation is not None:
+            R = rotation
+            fs = [R[0][i] * force[0] + R[1][i] * force[1] + R[2][i] * force[2] for i in range(3)]
+            fs = self.step(fs, h, energy)
+            return [R[i][0] * fs[0] + R[i][1] * fs[1] + R[i][2] * fs[2] for i in range(3)]
         if self._k < self.startup_ticks:
             self._k += 1
             for i, f in enumerate(force):

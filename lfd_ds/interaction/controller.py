@@ -211,13 +211,7 @@ class MotionComplianceController:
                 self.stop_reason = (f"F/T sensor unusable: no valid force sample for "
                                     f"{self._filter.dark_time:.3f} s")
         if self._bias is not None:
-            R = self._sensor_rotation
-            if R is None:
-                fl = self._bias.step(fl, self._detector.h, self._detector.energy)
-            else:        # the offset lives in the sensor's frame: estimate and remove it there
-                fs = [R[0][i] * fl[0] + R[1][i] * fl[1] + R[2][i] * fl[2] for i in range(3)]
-                fs = self._bias.step(fs, self._detector.h, self._detector.energy)
-                fl = [R[i][0] * fs[0] + R[i][1] * fs[1] + R[i][2] * fs[2] for i in range(3)]
+            fl = self._bias.step(fl, self._detector.h, self._detector.energy, self._sensor_rotation)
         self._force_used = fl
         if x_dot_real is None:
             vr = self._xd
@@ -310,11 +304,11 @@ class MotionComplianceController:
         """Tell the bias guard the F/T sensor's orientation for the next :meth:`step`.
 
         ``rotation`` is the 3x3 rotation from the sensor's (tool) frame to the base frame, or
-        None (default: the orientation is held, so the base frame serves). An F/T offset is fixed
-        in the sensor's frame; when the tool turns (a 6-D session), the bias estimate is kept in
-        that frame and the force is corrected there: ``F - R b_s``. The correction is still the
-        subtraction of a bounded offset estimate from the force, so the argument in
-        :mod:`lfd_ds.interaction.bias` holds unchanged (h in [0, 1], the admittance law intact).
+        None (default: the orientation is held, so the base frame serves). The bias guard then
+        keeps its estimate in the sensor's frame (:meth:`BiasEstimator.step`): the force is
+        corrected by ``F - R b_s``, still a bounded offset estimate subtracted from the force, so
+        the argument in :mod:`lfd_ds.interaction.bias` holds (h in [0, 1], the admittance law
+        intact).
         """
         if rotation is None:
             self._sensor_rotation = None
@@ -332,10 +326,7 @@ class MotionComplianceController:
     @property
     def bias_estimate(self) -> np.ndarray | None:
         """The current sensor-offset estimate (N, base frame), or None without the bias guard."""
-        if self._bias is None:
-            return None
-        b = np.array(self._bias.bias)
-        return b if self._sensor_rotation is None else np.asarray(self._sensor_rotation) @ b
+        return None if self._bias is None else np.array(self._bias.estimate(self._sensor_rotation))
 
     @property
     def holding(self) -> bool:

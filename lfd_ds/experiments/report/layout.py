@@ -159,33 +159,30 @@ def role_panel(ax, res) -> None:
     ax.legend(loc="upper left", bbox_to_anchor=(1.0, 1.6), fontsize=7, frameon=False)
 
 
-def force_panel(ax, res) -> None:
-    t = res.t
+def _wrench_panel(ax, t, sensed, person, *, symbol: str, source: str, unit: str, floor: float) -> None:
+    """Sensed components per axis, the person's norm dashed, a symmetric range of at least ``floor``."""
     for i, (name, col) in enumerate(zip("xyz", AXIS_COLORS, strict=True)):
-        ax.plot(t, res.force_sensed[:, i], color=col, lw=0.7, label=f"F_e,{name} (F/T, controller input)")
-    ax.plot(t, np.linalg.norm(res.force_human, axis=1), color="k", lw=1.0, ls="--",
-            label="|F| of the person (not seen by the controller)")
-    lim = max(25.0, float(np.nanpercentile(np.abs(res.force_sensed), 99.9)) * 1.1)
+        ax.plot(t, sensed[:, i], color=col, lw=0.7, label=f"{symbol}_e,{name} ({source})")
+    ax.plot(t, np.linalg.norm(person, axis=1), color="k", lw=1.0, ls="--",
+            label=f"|{symbol}| of the person (not seen by the controller)")
+    lim = max(floor, float(np.nanpercentile(np.abs(sensed), 99.9)) * 1.1)
     ax.set_ylim(-lim, lim)
-    ax.set_ylabel("force (N)")
+    ax.set_ylabel(unit)
     ax.grid(alpha=0.3)
     _legend(ax)
+
+
+def force_panel(ax, res) -> None:
+    _wrench_panel(ax, res.t, res.force_sensed, res.force_human, symbol="F",
+                  source="F/T, controller input", unit="force (N)", floor=25.0)
 
 
 def torque_panel(ax, res) -> None:
-    t = res.t
     if res.torque_sensed is None:
         _empty(ax, "no moment record (wrench = force)")
         return
-    for i, (name, col) in enumerate(zip("xyz", AXIS_COLORS, strict=True)):
-        ax.plot(t, res.torque_sensed[:, i], color=col, lw=0.7, label=f"tau_e,{name} (F/T)")
-    ax.plot(t, np.linalg.norm(res.torque_human, axis=1), color="k", lw=1.0, ls="--",
-            label="|tau| of the person (not seen by the controller)")
-    lim = max(5.0, float(np.nanpercentile(np.abs(res.torque_sensed), 99.9)) * 1.1)
-    ax.set_ylim(-lim, lim)
-    ax.set_ylabel("moment (N m)")
-    ax.grid(alpha=0.3)
-    _legend(ax)
+    _wrench_panel(ax, res.t, res.torque_sensed, res.torque_human, symbol="tau", source="F/T",
+                  unit="moment (N m)", floor=5.0)
 
 
 def tank_panel(ax, res) -> None:
