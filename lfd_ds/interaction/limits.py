@@ -125,14 +125,20 @@ def limit_command(
     if box is not None and x is not None:
         lo, hi = box
         step = (a_max if a_max is not None else 2.0) * dt
+        two_a = 2.0 * step / dt
         for i in range(min(n, len(lo))):
             vi = v[i]
             if vi > 0.0:
-                cap = _stoppable(hi[i] - x[i], step, dt)
-                if vi > cap:
-                    v[i] = cap
+                room = hi[i] - x[i]
+                # vi > _stoppable(room) iff vi^2 + vi step > 2 a room or vi dt > room: skip the sqrt
+                if vi * (vi + step) > two_a * room or vi * dt > room:
+                    cap = _stoppable(room, step, dt)
+                    if vi > cap:
+                        v[i] = cap
             elif vi < 0.0:
-                cap = _stoppable(x[i] - lo[i], step, dt)
-                if vi < -cap:
-                    v[i] = -cap
+                room = x[i] - lo[i]
+                if vi * (vi - step) > two_a * room or -vi * dt > room:
+                    cap = _stoppable(room, step, dt)
+                    if vi < -cap:
+                        v[i] = -cap
     return v
