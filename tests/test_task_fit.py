@@ -19,8 +19,8 @@ def _tasks():
             "b": LinearDS(-2.0 * np.eye(2), attractor=[0.0, 1.0], max_speed=0.2)}
 
 
-def _gate(initial="a", law="matching"):
-    return TaskFitGate(TaskAdaptation(_tasks(), initial=initial, gain=100.0, law=law))
+def _gate(initial="a", law="matching", **kwargs):
+    return TaskFitGate(TaskAdaptation(_tasks(), initial=initial, gain=100.0, law=law), **kwargs)
 
 
 def _drive(gate, velocity, force, h, seconds, x=(0.0, 0.0)):
@@ -79,6 +79,33 @@ def test_a_person_holding_the_robot_back_against_its_task_closes_the_gate():
     assert not g.explained and np.all(out == 0.0)
 
 
+def test_an_offered_task_is_committed_to_at_the_let_go():
+    g = _gate(assist=0.45)
+    out, x = _drive(g, [0.0, 0.15], [0.0, 5.0], 0.9, 1.5)     # rides along b
+    assert g.explained and g.offering and not g.committed
+    assert g.active_task == "null"                             # the largest belief: still a follower
+    np.testing.assert_allclose(g.beliefs, [0.55, 0.0, 0.45])
+    full = np.asarray(_tasks()["b"](x))
+    np.testing.assert_allclose(out, 0.45 * full, rtol=1e-9)    # b's field, offered at 45 %
+    out, x = _drive(g, [0.0, 0.15], [0.0, 0.0], 0.9, 0.3, x)   # lets go, the robot carries on
+    assert g.committed and g.active_task == "b"
+    np.testing.assert_allclose(out, _tasks()["b"](x - np.array([0.0, 0.15]) * DT), rtol=1e-9)
+
+
+def test_a_let_go_after_holding_the_offer_back_declines_it():
+    def run(**kwargs):
+        g = _gate(**kwargs)
+        _, x = _drive(g, [0.0, 0.15], [0.0, 5.0], 0.9, 1.5)    # rides along b ...
+        _, x = _drive(g, [0.0, 0.0], [0.0, -1.2], 0.9, 0.6, x)   # ... stops short, holding it back lightly
+        _, x = _drive(g, [0.0, 0.0], [0.0, 0.0], 0.9, 0.3, x)  # lets go
+        out, x = _drive(g, [0.0, 0.0], [0.0, 0.0], 0.0, 0.5, x)  # h drains
+        return g, out
+    g, out = run(assist=0.45)
+    assert g.holding and g.active_task == "null" and np.all(out == 0.0)
+    g, out = run()                                             # committing as soon as b explains it
+    assert not g.holding and g.active_task == "b" and out[1] > 0.05
+
+
 def test_bad_parameters():
     with pytest.raises(ConfigError):
         TaskFitGate(TaskAdaptation({"a": LinearDS(-1.0)}), fit_angle=95.0)
@@ -86,3 +113,5 @@ def test_bad_parameters():
         TaskFitGate(TaskAdaptation({"a": LinearDS(-1.0)}), h_guided=0.6, h_passive=0.5)
     with pytest.raises(ConfigError):
         TaskFitGate(object())
+    with pytest.raises(ConfigError, match="assist"):
+        TaskFitGate(TaskAdaptation({"a": LinearDS(-1.0)}), assist=0.0)

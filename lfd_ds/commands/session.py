@@ -164,6 +164,8 @@ def run(args: argparse.Namespace) -> int:
     print(f"scenario {sc.name!r} (seed {args.seed}): {sc.duration:.0f} s simulated at 125 Hz control / 1 kHz "
           f"physics; {sc.description}")
     print(f"controller {args.controller!r}: {CONTROLLERS[args.controller]}")
+    if sc.control.commit == "let-go":
+        print('  [control] commit = "let-go": the task-fit gate offers a task, commits at the let-go')
 
     def robot_for(name: str):
         if choice.kind != "emulator":

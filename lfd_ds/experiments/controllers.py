@@ -164,6 +164,11 @@ CONTROLLERS = {
 KINDS = ("detector", "fixed-admittance", "fixed-impedance")
 DS_MODES = ("adaptive", "task", "null")
 WRENCHES = ("force", "full")
+#: ``commit``: when the task-fit gate commits to a task that explains the guidance.
+COMMITS = ("explained", "let-go")
+#: Share of an explained task's field the gate offers before the let-go with ``commit = "let-go"``
+#: (below 0.5, so the largest belief stays the null DS until the robot commits).
+LET_GO_ASSIST = 0.45
 #: The rotational half of ``wrench = "full"`` (see the module docstring): the detector's virtual
 #: inertia (kg m^2) and damping (N m s/rad) of A.6 eq. 48 with their limits (rad/s^2, rad/s) and the
 #: torque range (N m); the arm admittance's rotational part of eq. 47 (kg m^2, N m s/rad, rad/s);
@@ -213,6 +218,10 @@ class ControllerConfig:
     spike_filter, bias_estimate, task_fit : bool
         The guards (module docstring).
     adaptation_law : {"authors", "matching"}
+    commit : {"explained", "let-go"}
+        When the task-fit gate commits to a task that explains the guidance: at once (default), or
+        only at the let-go, offering :data:`LET_GO_ASSIST` of its field until then
+        (:mod:`lfd_ds.interaction.task_fit`).
     limits : CommandLimits or None
         Speed and acceleration limits on every command (the workspace box comes from the tasks).
     """
@@ -238,6 +247,7 @@ class ControllerConfig:
     ds: str = "adaptive"
     wrench: str = "force"
     rotation: Mapping = field(default_factory=dict)
+    commit: str = "explained"
 
     def __post_init__(self):
         if self.kind not in KINDS:
@@ -245,6 +255,8 @@ class ControllerConfig:
         if self.adaptation_law not in LAWS:
             raise ConfigError(f"ControllerConfig.adaptation_law: expected one of {LAWS}, found "
                               f"{self.adaptation_law!r}")
+        if self.commit not in COMMITS:
+            raise ConfigError(f"ControllerConfig.commit: expected one of {COMMITS}, found {self.commit!r}")
         if self.ds not in DS_MODES:
             raise ConfigError(f"ControllerConfig.ds: expected one of {DS_MODES}, found {self.ds!r}")
         if self.wrench not in WRENCHES:
@@ -296,6 +308,8 @@ class ControllerConfig:
             if self.detector_kind == "learned":
                 out["classifier"] = self.classifier
                 out["gate"] = dict(self.gate)
+        if self.commit != "explained":       # only when set: earlier files print as before
+            out["commit"] = self.commit
         if self.ds != "adaptive":            # only when set: earlier files print as before
             out["ds"] = self.ds
         if self.wrench == "full":
@@ -402,7 +416,8 @@ def apply_control(config: ControllerConfig, control) -> ControllerConfig:
 
     ``ds`` applies to every controller; ``composition`` to the detector controllers (the fixed
     baselines have no h to scale with); ``wrench = "full"`` to the tank detector only: the fixed
-    baselines and the learned gate run such a scenario on the force, holding the orientation.
+    baselines and the learned gate run such a scenario on the force, holding the orientation;
+    ``commit`` to the controllers with the task-fit gate.
     Nothing set: ``config`` itself.
     """
     changes = {}
@@ -413,6 +428,10 @@ def apply_control(config: ControllerConfig, control) -> ControllerConfig:
         changes["composition"] = control.composition
     if control.wrench == "full" and config.kind == "detector" and config.detector_kind == "tank":
         changes["wrench"] = "full"
+    if control.commit is not None and config.task_fit and control.commit != config.commit:
+        changes["commit"] = control.commit
+        if control.commit == "let-go":
+            changes["description"] = f"{config.description}; commits to a task at the let-go"
     return config.replace(**changes) if changes else config
 
 
@@ -430,7 +449,9 @@ def make_task(config: ControllerConfig, tasks, *, initial: str) -> TaskAdaptatio
         return FixedTask(tasks[initial], initial)
     adaptation = TaskAdaptation(tasks, initial=initial, gain=config.adaptation_gain,
                                 law=config.adaptation_law)
-    return TaskFitGate(adaptation) if config.task_fit else adaptation
+    if not config.task_fit:
+        return adaptation
+    return TaskFitGate(adaptation, assist=LET_GO_ASSIST if config.commit == "let-go" else 1.0)
 
 
 def make_controller(config: ControllerConfig | str, task, dt: float, *, workspace=None):

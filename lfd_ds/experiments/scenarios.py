@@ -57,6 +57,10 @@ one line naming the file, the key, what was expected and what was found)::
     wrench = "force"                 # "force" (default): detection and admittance on the force, the
                                      # orientation held; "full": on force and torque (6-D), a
                                      # rotational admittance and an orientation DS
+    commit = "explained"             # the task-fit gate (guarded controllers) commits to a task
+                                     # that explains the guidance at once ("explained", default) or
+                                     # only at the let-go, offering 45 % of its field until then
+                                     # ("let-go")
 
     [sensor]                         # the wrist F/T reading the controller sees
     noise = 0.5                      # N RMS per axis (torque_noise: N m)
@@ -157,6 +161,8 @@ DS_MODES = ("adaptive", "task", "null")
 COMPOSITIONS = ("additive", "scaled")
 #: ``[control] wrench``: the force alone, or force and torque.
 WRENCHES = ("force", "full")
+#: ``[control] commit``: when the task-fit gate commits to an explained task.
+COMMITS = ("explained", "let-go")
 _DEFAULT_DURATION = {"impact": 0.015, "shove": 0.3}
 _DEFAULT_FREQUENCY = {"vibration": 15.0, "wobble": 0.5, "noise": 10.0}
 
@@ -533,11 +539,17 @@ class ControlSpec:
         Eq. 12 or eq. 1; None: the controller's own.
     wrench : {"force", "full"}
         Detection and admittance on the force (default) or on force and torque.
+    commit : {"explained", "let-go"} or None
+        When the task-fit gate commits; None: the controller's own ("explained").
     """
 
     ds: str = "adaptive"
     composition: str | None = None
     wrench: str = "force"
+    commit: str | None = None
+
+    #: keys left out of :meth:`Scenario.as_dict` at their default (None)
+    OPTIONAL = ("commit",)
 
     @classmethod
     def from_dict(cls, data, where: str = "control") -> ControlSpec:
@@ -549,6 +561,8 @@ class ControlSpec:
         if self.composition is not None:
             w.choice("composition", self.composition, COMPOSITIONS)
         w.choice("wrench", self.wrench, WRENCHES)
+        if self.commit is not None:
+            w.choice("commit", self.commit, COMMITS)
 
     @property
     def is_default(self) -> bool:

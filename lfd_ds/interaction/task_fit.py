@@ -15,21 +15,47 @@ adds the missing case:
   which the person pushes with more than ``min_force``), the measured velocity points where the
   task's field points, ``cos(x_r', f_w(x)) >= cos(fit_angle)`` (25 degrees), and the person does
   not hold the robot back against the field, ``-F . f_w / |f_w| <= oppose_force`` (2 N).
-* **Proactive follower** (the paper's role) only while the winner explains the guidance: the
-  task velocity is the adaptation's ``sum_i b_i f_i(x)``. **Passive follower** otherwise, once the
-  guidance is detected (``h >= h_passive``, 0.5): the task velocity is zero and the robot follows
-  the admittance alone. Below ``h_passive`` the robot keeps its task as in the paper, so the person
-  pushes against it and the tank fills as fast as it does without the gate.
+* **Proactive follower** (the paper's role) only while the winner explains the guidance.
+  **Passive follower** otherwise, once the guidance is detected (``h >= h_passive``, 0.5): the task
+  velocity is zero and the robot follows the admittance alone. Below ``h_passive`` the robot keeps
+  its task as in the paper, so the person pushes against it and the tank fills as fast as it does
+  without the gate.
+* **Offer, then commit at the let-go** (``assist < 1``; off by default; ``commit = "let-go"`` in
+  a scenario's ``[control]``). While the person still holds the tool, an explained task is only
+  *offered*: the task velocity is ``assist`` (0.45 there) times the adaptation's
+  ``sum_i b_i f_i(x)``, and the effective beliefs are ``assist`` on the task and the rest on the
+  null DS, so the robot helps the person along the task but stays, by its largest belief, a
+  follower. It *commits* (the full field, the task's belief 1) when the hand lets go while the
+  task still explains the guidance: the norm of the force, low-passed with time constant
+  ``release_window``, stays below ``release_force`` for ``release_time``, and then its component
+  along the field (low-passed alike) is not below ``-commit_oppose``; or h falls below
+  ``h_guided``. A light force that still holds the offer back then (a person braking before the
+  attractor, or holding the tool still against the pull) declines it instead: the evidence is
+  cleared and the robot is a passive follower, holding where it is left.
+
+  Why: until the let-go, a person who wants the task and one who wants a point a few centimetres
+  before its attractor move alike (the same direction, the same speed); only the second brakes at
+  the end. Committing during the guidance makes the robot switch, on the way to such a point, to a
+  task nobody wanted. Committing at the let-go leaves the choice with the person, who feels the
+  offered task pull and either lets go (it is the task) or holds the tool back (the task no longer
+  explains the guidance, and the robot holds where it is left). ``assist = 1`` (the default)
+  commits as soon as the task explains the guidance. The cost is measured, not assumed (README,
+  "Committing at the let-go"): an impatient person who lets go as soon as the robot carries the
+  tool (the partial demonstration of Fig. 13) no longer feels it carry at 45 %, and a similar-task
+  switch is recognised only at the let-go.
 * **Hold.** A detected guidance (h reached ``h_passive``) that ends (h falls below ``h_guided``)
   while no task explains it leaves the robot where the person left it (a bump that only nudges h
   changes nothing): the beliefs are set to the null DS, ``x_t' = 0``, and only a
   new guidance moves them again. Holding is the null task.
 
 :attr:`TaskFitGate.beliefs` are the *effective* beliefs, the ones the robot acts on: the null DS
-while the gate is closed, the adaptation's beliefs otherwise (:attr:`internal_beliefs`).
+while the gate is closed, the offer's mix while it offers, the adaptation's beliefs otherwise
+(:attr:`internal_beliefs`).
 
 Why stability still holds: the gate only chooses, tick by tick, between the adaptation's convex
-combination of certified stable DS and the null DS; each is a stable field (Appendix A.3), and the
+combination of certified stable DS and the null DS, or scales that combination by ``assist`` in
+[0, 1] (a convex mix with the null DS, the same as beliefs ``assist b`` and ``1 - assist`` on the
+null task); each is a stable field (Appendix A.3), and the
 detector and the admittance law are untouched.
 """
 
@@ -69,6 +95,15 @@ class TaskFitGate:
         A sample counts as evidence when the person's force exceeds this (N).
     min_speed : float
         ... and the robot moves faster than this (m/s).
+    assist : float
+        Share of the explained task's field offered while the person holds the tool, in (0, 1];
+        below 0.5 the robot's largest belief stays the null DS until it commits (1: commit at once).
+    release_force, release_time, release_window : float
+        The let-go that commits: the force low-passed with time constant ``release_window`` (s)
+        stays below ``release_force`` (N) for ``release_time`` (s).
+    commit_oppose : float
+        A light force that holds the offered field back by more than this (N) declines the task
+        instead of committing to it.
     """
 
     #: The controller passes h and the force to :meth:`step`.
@@ -86,6 +121,11 @@ class TaskFitGate:
         evidence: float = 0.2,
         min_force: float = 1.0,
         min_speed: float = 0.02,
+        assist: float = 1.0,
+        release_force: float = 1.5,
+        release_time: float = 0.2,
+        release_window: float = 0.05,
+        commit_oppose: float = 0.5,
     ):
         if not isinstance(adaptation, TaskAdaptation):
             raise ConfigError(f"adaptation: expected a TaskAdaptation, found {type(adaptation).__name__}")
@@ -100,10 +140,24 @@ class TaskFitGate:
             ("evidence", evidence),
             ("min_force", min_force),
             ("min_speed", min_speed),
+            ("release_force", release_force),
+            ("release_time", release_time),
+            ("release_window", release_window),
         ):
             if not (math.isfinite(v) and v >= 0):
                 raise ConfigError(f"{name}: expected a number >= 0, found {v!r}")
+        if not (math.isfinite(assist) and 0.0 < assist <= 1.0):
+            raise ConfigError(f"assist: expected a share in (0, 1], found {assist!r}")
         self.adaptation = adaptation
+        self.assist = float(assist)
+        self.release_force = float(release_force)
+        self.release_time = float(release_time)
+        self.release_window = float(release_window)
+        if not (math.isfinite(commit_oppose) and commit_oppose >= 0):
+            raise ConfigError(f"commit_oppose: expected a force >= 0 (N), found {commit_oppose!r}")
+        self.commit_oppose = float(commit_oppose)
+        self._rel_dt = math.nan
+        self._rel_alpha = 1.0
         self.h_guided = float(h_guided)
         self.h_passive = float(h_passive)
         self.cos_fit = math.cos(math.radians(fit_angle))
@@ -126,6 +180,10 @@ class TaskFitGate:
         self._seen = 0.0
         self._winner = -1
         self.explained = True  # not guided: the robot runs its beliefs
+        self.committed = True  # the beliefs it runs are its own (not an offer under the hand)
+        self._f_lp = 0.0
+        self._along = 0.0
+        self._light = 0.0
         self.holding = self.adaptation.winner == 0
         self._out = [0.0] * (self.adaptation.dim or 0)
         return self
@@ -149,12 +207,22 @@ class TaskFitGate:
         return (not self._passive_ok) or self.explained
 
     @property
+    def offering(self) -> bool:
+        """Whether an explained task is offered under the person's hand, not yet committed to."""
+        return self._passive_ok and self.explained and not self.committed
+
+    @property
     def beliefs(self) -> np.ndarray:
-        """The effective beliefs: the null DS while the gate is closed."""
-        if self.gate_open:
+        """The effective beliefs: the null DS while the gate is closed, ``assist`` on the offered
+        task (the rest on the null DS) until the robot commits."""
+        if self.gate_open and not self.offering:
             return self.adaptation.beliefs
         b = np.zeros(len(self.adaptation.task_names))
-        b[0] = 1.0
+        if self.gate_open:  # offering
+            b += self.assist * self.adaptation.beliefs
+            b[0] += 1.0 - self.assist
+        else:
+            b[0] = 1.0
         return b
 
     @property
@@ -197,10 +265,16 @@ class TaskFitGate:
         if guided and not self._guided:  # a new guidance: fresh evidence
             self._cos, self._oppose, self._seen = 0.0, 0.0, 0.0
             self.explained = False
+            self.committed = False
             self._winner = -1
-        if not guided and self._guided and self._passive_ok and not self.explained:
-            self.adaptation.reset(0)  # a detected guidance ends and no task explained it: hold
-            self.holding = True
+            self._light = 0.0
+            self._f_lp = self.release_force  # the hand is on: no let-go until the force says so
+            self._along = 0.0
+        if not guided and self._guided:
+            if self._passive_ok and not self.explained:
+                self.adaptation.reset(0)  # a detected guidance ends and no task explained it: hold
+                self.holding = True
+            self.committed = True         # explained at the end, or never detected: the beliefs hold
         self._passive_ok = guided and (h >= self.h_passive or self._passive_ok)
         self._guided = guided
         ad = self.adaptation
@@ -210,8 +284,11 @@ class TaskFitGate:
             if w != self._winner:  # a new winner must show its fit anew
                 self._cos, self._oppose, self._seen = 0.0, 0.0, 0.0
                 self._winner = w
-            if w != 0 and fl is not None:
-                self._measure(ad._F[w], vl, fl, dt)
+                self.committed = False
+            if fl is not None:
+                self._lowpass_force(fl, ad._F[w] if w != 0 else None, dt)
+                if w != 0:
+                    self._measure(ad._F[w], vl, fl, dt)
             self.explained = (
                 w != 0
                 and self._seen >= self.evidence
@@ -220,9 +297,47 @@ class TaskFitGate:
             )
             if self.explained:
                 self.holding = False
-        out = xt if (self.gate_open and not self.holding) else [0.0] * len(xt)
+                self._light = self._light + dt if self._f_lp < self.release_force else 0.0
+                if self.assist >= 1.0:
+                    self.committed = True
+                elif not self.committed and self._light >= self.release_time:
+                    if self._along >= -self.commit_oppose:  # let go: the offer carries on alone
+                        self.committed = True
+                    else:                                   # a light force holds the offer back
+                        self._cos, self._oppose, self._seen = 0.0, 0.0, 0.0
+                        self.explained = False
+                        self._light = 0.0
+            else:
+                self._light = 0.0
+        if not (self.gate_open and not self.holding):
+            out = [0.0] * len(xt)
+        elif self.offering:
+            out = [self.assist * a for a in xt]
+        else:
+            out = xt
         self._out = out
         return out
+
+    def _lowpass_force(self, F: list[float], f: list[float] | None, dt: float) -> None:
+        """Low-pass the norm of the force and its component along the field ``f`` (the let-go test)."""
+        n = a_f = ff = 0.0
+        if f is None:
+            for a in F:
+                n += a * a
+        else:
+            for a, b in zip(F, f, strict=True):
+                n += a * a
+                a_f += a * b
+                ff += b * b
+        if not math.isfinite(n + a_f):
+            return
+        if dt != self._rel_dt:
+            self._rel_dt = dt
+            self._rel_alpha = -math.expm1(-dt / self.release_window) if self.release_window > 0 else 1.0
+        k = self._rel_alpha
+        self._f_lp += k * (math.sqrt(n) - self._f_lp)
+        along = a_f / math.sqrt(ff) if ff > 1e-12 else 0.0
+        self._along += k * (along - self._along)
 
     def _measure(self, f: list[float], v: list[float], F: list[float], dt: float) -> None:
         ff = vv = FF = vf = Ff = 0.0
