@@ -87,7 +87,7 @@ def test_an_offered_task_is_committed_to_at_the_let_go():
     np.testing.assert_allclose(g.beliefs, [0.55, 0.0, 0.45])
     full = np.asarray(_tasks()["b"](x))
     np.testing.assert_allclose(out, 0.45 * full, rtol=1e-9)    # b's field, offered at 45 %
-    out, x = _drive(g, [0.0, 0.15], [0.0, 0.0], 0.9, 0.3, x)   # lets go, the robot carries on
+    out, x = _drive(g, [0.0, 0.15], [0.0, 0.0], 0.9, 0.5, x)   # lets go, the robot carries on
     assert g.committed and g.active_task == "b"
     np.testing.assert_allclose(out, _tasks()["b"](x - np.array([0.0, 0.15]) * DT), rtol=1e-9)
 
@@ -97,7 +97,7 @@ def test_a_let_go_after_holding_the_offer_back_declines_it():
         g = _gate(**kwargs)
         _, x = _drive(g, [0.0, 0.15], [0.0, 5.0], 0.9, 1.5)    # rides along b ...
         _, x = _drive(g, [0.0, 0.0], [0.0, -1.2], 0.9, 0.6, x)   # ... stops short, holding it back lightly
-        _, x = _drive(g, [0.0, 0.0], [0.0, 0.0], 0.9, 0.3, x)  # lets go
+        _, x = _drive(g, [0.0, 0.0], [0.0, 0.0], 0.9, 0.5, x)  # lets go
         out, x = _drive(g, [0.0, 0.0], [0.0, 0.0], 0.0, 0.5, x)  # h drains
         return g, out
     g, out = run(assist=0.45)

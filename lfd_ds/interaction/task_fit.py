@@ -26,12 +26,13 @@ adds the missing case:
   ``sum_i b_i f_i(x)``, and the effective beliefs are ``assist`` on the task and the rest on the
   null DS, so the robot helps the person along the task but stays, by its largest belief, a
   follower. It *commits* (the full field, the task's belief 1) when the hand lets go while the
-  task still explains the guidance: the norm of the force, low-passed with time constant
-  ``release_window``, stays below ``release_force`` for ``release_time``, and then its component
-  along the field (low-passed alike) is not below ``-commit_oppose``; or h falls below
-  ``h_guided``. A light force that still holds the offer back then (a person braking before the
-  attractor, or holding the tool still against the pull) declines it instead: the evidence is
-  cleared and the robot is a passive follower, holding where it is left.
+  task still explains the guidance: the norm of the force vector, low-passed with time constant
+  ``release_window`` (0.1 s, so the sensor's noise averages out), stays below ``release_force``
+  (1.5 N) for ``release_time`` (0.2 s), and then the low-passed force's component along the field
+  is not below ``-commit_oppose`` (0.5 N); or h falls below ``h_guided``. A light force that still
+  holds the offer back then (a person braking before the attractor, or holding the tool still
+  against the pull) declines it instead: the evidence is cleared and the robot is a passive
+  follower, holding where it is left.
 
   Why: until the let-go, a person who wants the task and one who wants a point a few centimetres
   before its attractor move alike (the same direction, the same speed); only the second brakes at
@@ -99,8 +100,8 @@ class TaskFitGate:
         Share of the explained task's field offered while the person holds the tool, in (0, 1];
         below 0.5 the robot's largest belief stays the null DS until it commits (1: commit at once).
     release_force, release_time, release_window : float
-        The let-go that commits: the force low-passed with time constant ``release_window`` (s)
-        stays below ``release_force`` (N) for ``release_time`` (s).
+        The let-go that commits: the force vector low-passed with time constant ``release_window``
+        (s) stays below ``release_force`` (N) in norm for ``release_time`` (s).
     commit_oppose : float
         A light force that holds the offered field back by more than this (N) declines the task
         instead of committing to it.
@@ -124,7 +125,7 @@ class TaskFitGate:
         assist: float = 1.0,
         release_force: float = 1.5,
         release_time: float = 0.2,
-        release_window: float = 0.05,
+        release_window: float = 0.1,
         commit_oppose: float = 0.5,
     ):
         if not isinstance(adaptation, TaskAdaptation):
@@ -182,6 +183,7 @@ class TaskFitGate:
         self.explained = True  # not guided: the robot runs its beliefs
         self.committed = True  # the beliefs it runs are its own (not an offer under the hand)
         self._f_lp = 0.0
+        self._F_lp: list[float] = []
         self._along = 0.0
         self._light = 0.0
         self.holding = self.adaptation.winner == 0
@@ -268,6 +270,7 @@ class TaskFitGate:
             self.committed = False
             self._winner = -1
             self._light = 0.0
+            self._F_lp = []                  # the low-pass starts from this guidance's force
             self._f_lp = self.release_force  # the hand is on: no let-go until the force says so
             self._along = 0.0
         if not guided and self._guided:
@@ -319,25 +322,28 @@ class TaskFitGate:
         return out
 
     def _lowpass_force(self, F: list[float], f: list[float] | None, dt: float) -> None:
-        """Low-pass the norm of the force and its component along the field ``f`` (the let-go test)."""
-        n = a_f = ff = 0.0
-        if f is None:
-            for a in F:
-                n += a * a
-        else:
-            for a, b in zip(F, f, strict=True):
-                n += a * a
-                a_f += a * b
-                ff += b * b
-        if not math.isfinite(n + a_f):
+        """Low-pass the force vector (time constant ``release_window``, so sensor noise averages
+        out) and keep its norm and its component along the field ``f`` (the let-go test)."""
+        if not all(math.isfinite(a) for a in F):
             return
         if dt != self._rel_dt:
             self._rel_dt = dt
             self._rel_alpha = -math.expm1(-dt / self.release_window) if self.release_window > 0 else 1.0
         k = self._rel_alpha
-        self._f_lp += k * (math.sqrt(n) - self._f_lp)
-        along = a_f / math.sqrt(ff) if ff > 1e-12 else 0.0
-        self._along += k * (along - self._along)
+        lp = self._F_lp
+        if len(lp) != len(F):
+            lp = self._F_lp = [0.0] * len(F)
+        n = a_f = ff = 0.0
+        for i, a in enumerate(F):
+            li = lp[i] + k * (a - lp[i])
+            lp[i] = li
+            n += li * li
+        if f is not None:
+            for li, b in zip(lp, f, strict=True):
+                a_f += li * b
+                ff += b * b
+        self._f_lp = math.sqrt(n)
+        self._along = a_f / math.sqrt(ff) if ff > 1e-12 else 0.0
 
     def _measure(self, f: list[float], v: list[float], F: list[float], dt: float) -> None:
         ff = vv = FF = vf = Ff = 0.0
