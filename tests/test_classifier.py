@@ -301,3 +301,28 @@ def test_the_force_gate_is_trained_and_scored_on_force_scenarios_only():
     assert dropped and all(f.startswith("torque") for f in dropped)
     # the shipped classifier's training set: the force scenarios minus the held-out family
     assert len([s for s in kept if s.family not in HELD_OUT_FAMILIES]) == 48
+
+
+def test_training_from_simulation_and_from_its_logs_gives_one_classifier(tmp_path):
+    """The fit depends on the order of its samples: both paths train in the canonical order."""
+    from lfd_ds.experiments.detection import canonical_order, load_logs, save_logs, train_classifier
+
+    rng = np.random.default_rng(5)
+    traces = []
+    for seed in (100, 101):
+        for name, F, contact in (
+            ("push", _push(T=300, force=rng.uniform(8, 18), start=60), np.arange(300) >= 60),
+            ("wobble", _wobble(T=300, amp=rng.uniform(6, 10), hz=1.2), np.zeros(300, bool)),
+        ):
+            F = (F + rng.normal(0, 0.5, F.shape)).astype(np.float32)
+            traces.append({"scenario": name, "family": name, "seed": seed, "dt": DT, "force": F,
+                           "velocity": np.zeros_like(F), "contact": contact})
+    order = [t["scenario"] + str(t["seed"]) for t in canonical_order(traces[::-1])]
+    assert order == ["wobble100", "wobble101", "push100", "push101"]   # disturbances first, as on disk
+
+    def weights(trs):
+        clf, _, _ = train_classifier(traces=trs, held_out=(), tank=TANK, hidden=4)
+        return json.dumps(clf.to_dict()["layers"])
+
+    save_logs(traces, tmp_path)
+    assert weights(traces) == weights(traces[::-1]) == weights(load_logs(tmp_path))

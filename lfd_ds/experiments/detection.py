@@ -46,6 +46,7 @@ __all__ = [
     "trade_off",
     "save_logs",
     "load_logs",
+    "canonical_order",
     "gated_h",
     "tank_h",
     "HELD_OUT_FAMILIES",
@@ -129,8 +130,8 @@ def build_dataset(
 def load_logs(folder) -> list[dict]:
     """The traces written by :func:`save_logs` (every ``*.npz`` under ``folder``), sorted by path.
 
-    A log needs ``t``, ``force`` and ``contact``; ``velocity`` (zeros if missing), ``scenario``,
-    ``family`` and ``seed`` are read when present.
+    A log needs ``t``, ``force`` and ``contact``; ``velocity`` (zeros if missing), ``dt``,
+    ``scenario``, ``family`` and ``seed`` are read when present.
     """
     paths = sorted(Path(folder).rglob("*.npz"))
     if not paths:
@@ -140,8 +141,10 @@ def load_logs(folder) -> list[dict]:
         log = load_wrench_log(p)
         if log.contact is None:
             raise DataError(f"wrench log {str(p)!r}: expected a 'contact' array (the label), found none")
-        dt = float(np.median(np.diff(log.t)))
         with np.load(p, allow_pickle=False) as z:
+            # the period written with the log; else the median step of t, rounded to 1e-12 s, so
+            # the float error of np.arange(n) * dt does not change the detector the features replay
+            dt = float(z["dt"]) if "dt" in z.files else round(float(np.median(np.diff(log.t))), 12)
             v = (
                 np.asarray(z["velocity"], dtype=np.float32)
                 if "velocity" in z.files
@@ -206,6 +209,7 @@ def train_classifier(
                 "train: expected logs with and without a person in contact, found "
                 f"{len(traces)} logs" + (" and no contact" if traces else "")
             )
+    traces = canonical_order(traces)
     t1 = time.perf_counter()
     X, y, _ = build_dataset(traces, tank, stride=stride)
     clf = GuidanceClassifier(hidden=hidden, random_state=random_state).fit(X, y)
@@ -229,6 +233,20 @@ def train_classifier(
     return clf, dict(clf.training_), traces
 
 
+def _kind(trace: dict) -> str:
+    """``"guidance"`` if a person touched the tool in ``trace``, else ``"disturbances"``."""
+    return "guidance" if np.any(trace["contact"]) else "disturbances"
+
+
+def canonical_order(traces: Sequence[dict]) -> list[dict]:
+    """The traces in the one order training uses, whichever way they came: by kind (disturbance
+    logs first), then scenario, then seed, which is the order of the files :func:`save_logs`
+    writes and :func:`load_logs` reads. The fit (an MLP with a shuffling optimiser) depends on the
+    order of its samples, so training from simulation and from the logs of that simulation give the
+    same classifier file."""
+    return sorted(traces, key=lambda t: (_kind(t), str(t["scenario"]), int(t["seed"])))
+
+
 def save_logs(traces: Sequence[dict], folder) -> dict[str, int]:
     """Write each trace as a wrench log (``t``, ``force``, ``velocity``, ``contact``) under
     ``folder/guidance`` (a person touched the tool) or ``folder/disturbances`` (nobody did), for
@@ -236,7 +254,7 @@ def save_logs(traces: Sequence[dict], folder) -> dict[str, int]:
     root = Path(folder)
     counts = {"guidance": 0, "disturbances": 0}
     for tr in traces:
-        kind = "guidance" if np.any(tr["contact"]) else "disturbances"
+        kind = _kind(tr)
         (root / kind).mkdir(parents=True, exist_ok=True)
         t = np.arange(len(tr["force"])) * float(tr["dt"])
         path = root / kind / f"{tr['scenario']}_seed{tr['seed']}.npz"
@@ -247,6 +265,7 @@ def save_logs(traces: Sequence[dict], folder) -> dict[str, int]:
             force=tr["force"],
             velocity=tr["velocity"],
             contact=tr["contact"],
+            dt=np.array(float(tr["dt"])),
             scenario=np.array(tr["scenario"]),
             family=np.array(tr["family"]),
             seed=np.array(int(tr["seed"])),
