@@ -326,3 +326,6 @@ def test_training_from_simulation_and_from_its_logs_gives_one_classifier(tmp_pat
 
     save_logs(traces, tmp_path)
     assert weights(traces) == weights(traces[::-1]) == weights(load_logs(tmp_path))
+    files = [train_classifier(traces=trs, held_out=(), tank=TANK, hidden=4)[0].save(tmp_path / f"{i}.json")
+             for i, trs in enumerate((traces, load_logs(tmp_path)))]
+    assert files[0].read_bytes() == files[1].read_bytes()      # the file itself, bit for bit

@@ -179,11 +179,11 @@ ROTATION = {"detector_mass": 1.0, "detector_damping": 2.0, "detector_max_acceler
 DETECTOR_KINDS = ("tank", "learned")
 #: The tank under the learned gate: more sensitive than A.6's (the gate rejects what it lets through);
 #: chosen by ``lfd-ds tune`` on training logs (see the README).
-LEARNED_TANK = {**DETECTOR, "tank_size": 1.5, "trigger": 0.75, "dissipation": 1.5}
+LEARNED_TANK = {**DETECTOR, "tank_size": 1.0, "trigger": 0.5, "dissipation": 1.5}
 #: The gate: thresholds of p(guidance), its time constants, the confirmation, re-arming and latch
 #: times (s). Tank and gate as chosen by ``lfd-ds tune --delay 0.9 --classifier ...`` on the
 #: training logs (seeds 100-101, no slow wobble; README, "Learned guidance detection").
-LEARNED_GATE = {"p_on": 0.5, "p_off": 0.3, "rise_time": 0.1, "fall_time": 0.1, "confirm_time": 0.3,
+LEARNED_GATE = {"p_on": 0.7, "p_off": 0.3, "rise_time": 0.1, "fall_time": 0.1, "confirm_time": 0.3,
                 "rearm_time": 0.6, "latch_time": 0.1}
 #: Continuous-time gain of the proposed controller's (matching-law) task adaptation (s/m^2).
 PROPOSED_GAIN = 100.0

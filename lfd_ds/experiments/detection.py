@@ -227,10 +227,9 @@ def train_classifier(
         "converged": bool(clf.converged_),
         "features": list(clf._columns_names()),
         "tank": dict(tank),
-        "data_s": round(t1 - t0, 2),
-        "fit_s": round(t2 - t1, 2),
     }
-    return clf, dict(clf.training_), traces
+    # the timings go to the report, not into the file: the same data give the same file
+    return clf, {**clf.training_, "data_s": round(t1 - t0, 2), "fit_s": round(t2 - t1, 2)}, traces
 
 
 def _kind(trace: dict) -> str:
