@@ -289,7 +289,8 @@ class TaskFitGate:
                 self._winner = w
                 self.committed = False
             if fl is not None:
-                self._lowpass_force(fl, ad._F[w] if w != 0 else None, dt)
+                if self.assist < 1.0:  # the let-go test (commit = "let-go" only)
+                    self._lowpass_force(fl, ad._F[w] if w != 0 else None, dt)
                 if w != 0:
                     self._measure(ad._F[w], vl, fl, dt)
             self.explained = (
@@ -300,10 +301,11 @@ class TaskFitGate:
             )
             if self.explained:
                 self.holding = False
-                self._light = self._light + dt if self._f_lp < self.release_force else 0.0
                 if self.assist >= 1.0:
                     self.committed = True
-                elif not self.committed and self._light >= self.release_time:
+                elif not self.committed:
+                    self._light = self._light + dt if self._f_lp < self.release_force else 0.0
+                if not self.committed and self._light >= self.release_time:
                     if self._along >= -self.commit_oppose:  # let go: the offer carries on alone
                         self.committed = True
                     else:                                   # a light force holds the offer back
