@@ -4,10 +4,15 @@ The files are plain scenario TOML (see ``lfd_ds.experiments.scenarios``); this s
 saves typing them. Run it from anywhere: ``python scenarios/suites/make_suites.py``.
 Each family has several levels; every scenario starts like ``short``: the robot retreats from
 its start box, and (in most) a person guides it to reach-left at about 5.5 s.
+
+``python scenarios/suites/make_suites.py --control commit=let-go --out DIR`` writes instead the
+default suite with that ``[control]`` key set in every file, into ``DIR`` (the README's "Committing
+at the let-go" campaign).
 """
 
 from __future__ import annotations
 
+import argparse
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
@@ -412,8 +417,35 @@ def smoke_suite() -> list[tuple[str, str]]:
     return [s for s in default_suite() if s[0] in picks]
 
 
+def with_control(text: str, key: str, value: str) -> str:
+    """``text`` with ``[control] key = "value"`` set (in its ``[control]`` table, or a new one)."""
+    line = f'{key} = "{value}"'
+    lines = text.splitlines()
+    if "[control]" in lines:
+        i = lines.index("[control]")
+        lines.insert(i + 1, line)
+        return "\n".join(lines) + "\n"
+    return text.rstrip("\n") + f"\n\n[control]\n{line}\n"
+
+
 def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--control", metavar="KEY=VALUE",
+                        help="write the default suite with this [control] key set in every file")
+    parser.add_argument("--out", help="folder for --control (required with it)")
+    args = parser.parse_args()
     shipped = HERE.parent
+    if args.control:
+        key, sep, value = args.control.partition("=")
+        if not (sep and key and value and args.out):
+            parser.error("--control: expected KEY=VALUE and --out DIR")
+        target = Path(args.out)
+        target.mkdir(parents=True, exist_ok=True)
+        scenarios = [*default_suite(), ("fig13", (shipped / "fig13.toml").read_text())]
+        for name, text in scenarios:
+            (target / f"{name}.toml").write_text(with_control(text, key, value))
+        print(f"{target}: {len(scenarios)} scenario files with [control] {key} = {value!r}")
+        return
     for folder, scenarios, copies in (
         ("default", default_suite(), ("fig13",)),
         ("smoke", smoke_suite(), ("short",)),
