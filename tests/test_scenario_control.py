@@ -164,3 +164,33 @@ def test_the_default_suite_has_the_torque_family():
     assert sum(len([s for s in torque if s.family == f]) > 1 for f in {s.family for s in torque}) >= 2
     for sc in torque:
         draw_trial(sc, 0, TASKS)
+
+
+def test_commit_let_go_reaches_the_task_fit_gate_and_a_suite_can_set_it(tmp_path):
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    from lfd_ds.experiments.controllers import LET_GO_ASSIST
+    from lfd_ds.experiments.scenarios import load_scenario as load
+    from lfd_ds.interaction.task_fit import TaskFitGate
+
+    script = Path(__file__).resolve().parents[1] / "scenarios" / "suites" / "make_suites.py"
+    subprocess.run([sys.executable, str(script), "--control", "commit=let-go", "--out", str(tmp_path)],
+                   check=True, capture_output=True)
+    suite = load_suite(tmp_path)
+    default = {s.name: s for s in load_suite("default")}
+    assert len(suite) == len(default)
+    for sc in suite:
+        assert sc.control.commit == "let-go"
+        assert sc.control.wrench == default[sc.name].control.wrench     # other keys kept
+    sc = load(tmp_path / "people-offtask-5-cm-from-reach-left.toml")
+    cfg = apply_control(controller_config("proposed"), sc.control)
+    assert cfg.commit == "let-go" and "let-go" in cfg.description
+    tasks = {n: (lambda x: -x) for n in sc.named_tasks}
+    gate = make_task(cfg, tasks, initial=sc.task)
+    assert isinstance(gate, TaskFitGate) and gate.assist == LET_GO_ASSIST
+    assert make_task(controller_config("proposed"), tasks, initial=sc.task).assist == 1.0
+    assert apply_control(controller_config("paper"), sc.control).commit == "explained"  # no gate there
+    with pytest.raises(ConfigError, match="commit"):
+        ControlSpec.from_dict({"commit": "later"})
