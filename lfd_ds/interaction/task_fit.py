@@ -144,6 +144,7 @@ class TaskFitGate:
             ("release_force", release_force),
             ("release_time", release_time),
             ("release_window", release_window),
+            ("commit_oppose", commit_oppose),
         ):
             if not (math.isfinite(v) and v >= 0):
                 raise ConfigError(f"{name}: expected a number >= 0, found {v!r}")
@@ -154,8 +155,6 @@ class TaskFitGate:
         self.release_force = float(release_force)
         self.release_time = float(release_time)
         self.release_window = float(release_window)
-        if not (math.isfinite(commit_oppose) and commit_oppose >= 0):
-            raise ConfigError(f"commit_oppose: expected a force >= 0 (N), found {commit_oppose!r}")
         self.commit_oppose = float(commit_oppose)
         self._rel_dt = math.nan
         self._rel_alpha = 1.0
