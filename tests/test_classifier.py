@@ -318,7 +318,7 @@ def test_training_from_simulation_and_from_its_logs_gives_one_classifier(tmp_pat
             traces.append({"scenario": name, "family": name, "seed": seed, "dt": DT, "force": F,
                            "velocity": np.zeros_like(F), "contact": contact})
     order = [t["scenario"] + str(t["seed"]) for t in canonical_order(traces[::-1])]
-    assert order == ["wobble100", "wobble101", "push100", "push101"]   # disturbances first, as on disk
+    assert order == ["wobble100", "wobble101", "push100", "push101"]   # disturbances first
 
     def weights(trs):
         clf, _, _ = train_classifier(traces=trs, held_out=(), tank=TANK, hidden=4)

@@ -106,6 +106,28 @@ def test_a_let_go_after_holding_the_offer_back_declines_it():
     assert not g.holding and g.active_task == "b" and out[1] > 0.05
 
 
+def test_an_offer_held_back_when_h_drains_is_declined_too():
+    g = _gate(assist=0.45)
+    _, x = _drive(g, [0.0, 0.15], [0.0, 5.0], 0.9, 1.5)      # offered b
+    _, x = _drive(g, [0.0, 0.0], [0.0, -1.2], 0.9, 0.25, x)   # brakes lightly, not yet a let-go ...
+    assert g.offering and not g.committed
+    _, x = _drive(g, [0.0, 0.0], [0.0, -1.2], 0.05, DT, x)    # ... when h falls below h_guided
+    out, _ = _drive(g, [0.0, 0.0], [0.0, 0.0], 0.0, 0.5, x)
+    assert g.holding and g.active_task == "null" and np.all(out == 0.0)
+
+
+def test_a_task_that_stops_explaining_is_offered_anew():
+    g = _gate(assist=0.45)
+    _, x = _drive(g, [0.0, 0.15], [0.0, 5.0], 0.9, 1.5)
+    _, x = _drive(g, [0.0, 0.15], [0.0, 0.0], 0.9, 0.5, x)    # a brief let-go with h still up: commits
+    assert g.committed and g.active_task == "b"
+    _, x = _drive(g, [0.0, 0.03], [0.0, -5.0], 0.9, 1.0, x)   # grabs it again and pushes b back
+    assert not g.explained and g.active_task == "null"
+    out, _ = _drive(g, [0.0, 0.15], [0.0, 5.0], 0.9, 1.0, x)  # then guides along b again
+    assert g.offering and not g.committed and g.active_task == "null"
+    np.testing.assert_allclose(out[1], 0.45 * 0.2)            # offered, not the full field
+
+
 def test_bad_parameters():
     with pytest.raises(ConfigError):
         TaskFitGate(TaskAdaptation({"a": LinearDS(-1.0)}), fit_angle=95.0)

@@ -104,6 +104,7 @@ from pathlib import Path
 from lfd_ds._io import data_dir
 from lfd_ds.ds.orientation import OrientationDS
 from lfd_ds.errors import ConfigError
+from lfd_ds.experiments.scenario_tables import COMMITS, DS_MODES, WRENCHES
 from lfd_ds.interaction.adaptation import DEFAULT_GAIN, LAWS, TaskAdaptation
 from lfd_ds.interaction.admittance import Admittance
 from lfd_ds.interaction.baselines import FixedAdmittance
@@ -162,10 +163,6 @@ CONTROLLERS = {
     "impedance": "fixed impedance M 6, D 60 (no detection) + task adaptation",
 }
 KINDS = ("detector", "fixed-admittance", "fixed-impedance")
-DS_MODES = ("adaptive", "task", "null")
-WRENCHES = ("force", "full")
-#: ``commit``: when the task-fit gate commits to a task that explains the guidance.
-COMMITS = ("explained", "let-go")
 #: Share of an explained task's field the gate offers before the let-go with ``commit = "let-go"``
 #: (below 0.5, so the largest belief stays the null DS until the robot commits).
 LET_GO_ASSIST = 0.45

@@ -218,7 +218,7 @@ def train_classifier(
     clf.training_ = {
         "suite": str(suite),
         "held_out_families": list(held_out),
-        "seeds": list(seeds),
+        "seeds": sorted(int(a) for a in seeds),
         "scenarios": len(scenarios),
         "sessions": len(traces),
         "samples": int(len(y)),
@@ -239,10 +239,9 @@ def _kind(trace: dict) -> str:
 
 def canonical_order(traces: Sequence[dict]) -> list[dict]:
     """The traces in the one order training uses, whichever way they came: by kind (disturbance
-    logs first), then scenario, then seed, which is the order of the files :func:`save_logs`
-    writes and :func:`load_logs` reads. The fit (an MLP with a shuffling optimiser) depends on the
-    order of its samples, so training from simulation and from the logs of that simulation give the
-    same classifier file."""
+    logs first), then scenario name, then seed (a total order on what :func:`save_logs` keeps).
+    The fit (an MLP with a shuffling optimiser) depends on the order of its samples, so training
+    from simulation and from the logs of that simulation give the same classifier file."""
     return sorted(traces, key=lambda t: (_kind(t), str(t["scenario"]), int(t["seed"])))
 
 

@@ -78,6 +78,11 @@ class CommandLimits:
         }
 
 
+#: The workspace cap's pre-check counts a speed as stoppable without the square root only when it
+#: is below the cap by this relative margin (the rest goes through :func:`_stoppable`).
+_SAFE = 1.0 - 1e-9
+
+
 def _stoppable(room: float, step: float, dt: float) -> float:
     """Largest speed that can be brought to zero within ``room`` (m), losing ``step`` (m/s) per tick."""
     if room <= 0.0:
@@ -125,19 +130,20 @@ def limit_command(
     if box is not None and x is not None:
         lo, hi = box
         step = (a_max if a_max is not None else 2.0) * dt
-        two_a = 2.0 * step / dt
+        # vi > _stoppable(room) iff vi^2 + vi step > 2 a room or vi dt > room: the square root is
+        # skipped only where the speed is below the cap by a relative margin far above rounding
+        two_a = 2.0 * step / dt * _SAFE
         for i in range(min(n, len(lo))):
             vi = v[i]
             if vi > 0.0:
                 room = hi[i] - x[i]
-                # vi > _stoppable(room) iff vi^2 + vi step > 2 a room or vi dt > room: skip the sqrt
-                if vi * (vi + step) > two_a * room or vi * dt > room:
+                if room <= 0.0 or vi * (vi + step) >= two_a * room or vi * dt >= room * _SAFE:
                     cap = _stoppable(room, step, dt)
                     if vi > cap:
                         v[i] = cap
             elif vi < 0.0:
                 room = x[i] - lo[i]
-                if vi * (vi - step) > two_a * room or -vi * dt > room:
+                if room <= 0.0 or vi * (vi - step) >= two_a * room or -vi * dt >= room * _SAFE:
                     cap = _stoppable(room, step, dt)
                     if vi < -cap:
                         v[i] = -cap

@@ -28,11 +28,12 @@ adds the missing case:
   follower. It *commits* (the full field, the task's belief 1) when the hand lets go while the
   task still explains the guidance: the norm of the force vector, low-passed with time constant
   ``release_window`` (0.1 s, so the sensor's noise averages out), stays below ``release_force``
-  (1.5 N) for ``release_time`` (0.2 s), and then the low-passed force's component along the field
-  is not below ``-commit_oppose`` (0.5 N); or h falls below ``h_guided``. A light force that still
-  holds the offer back then (a person braking before the attractor, or holding the tool still
-  against the pull) declines it instead: the evidence is cleared and the robot is a passive
-  follower, holding where it is left.
+  (1.5 N) for ``release_time`` (0.2 s), or h falls below ``h_guided``; in both cases only if the
+  low-passed force's component along the field is not below ``-commit_oppose`` (0.5 N). A light
+  force that still holds the offer back then (a person braking before the attractor, or holding
+  the tool still against the pull) declines it instead: the evidence is cleared and the robot is
+  a passive follower, holding where it is left. A task that stops explaining the guidance is
+  offered anew, not at once in full, if it explains it again.
 
   Why: until the let-go, a person who wants the task and one who wants a point a few centimetres
   before its attractor move alike (the same direction, the same speed); only the second brakes at
@@ -101,7 +102,8 @@ class TaskFitGate:
         below 0.5 the robot's largest belief stays the null DS until it commits (1: commit at once).
     release_force, release_time, release_window : float
         The let-go that commits: the force vector low-passed with time constant ``release_window``
-        (s) stays below ``release_force`` (N) in norm for ``release_time`` (s).
+        (s) stays below ``release_force`` (N) in norm for ``release_time`` (s). A hand that keeps
+        guiding with less than ``release_force`` counts as letting go.
     commit_oppose : float
         A light force that holds the offered field back by more than this (N) declines the task
         instead of committing to it.
@@ -269,10 +271,12 @@ class TaskFitGate:
             self.committed = False
             self._winner = -1
             self._light = 0.0
-            self._F_lp = []                  # the low-pass starts from this guidance's force
+            self._F_lp = []                  # the low-pass starts at this guidance's first sample
             self._f_lp = self.release_force  # the hand is on: no let-go until the force says so
             self._along = 0.0
         if not guided and self._guided:
+            if self.offering and self._along < -self.commit_oppose:
+                self.explained = False    # h ends while a light force holds the offer back: decline
             if self._passive_ok and not self.explained:
                 self.adaptation.reset(0)  # a detected guidance ends and no task explained it: hold
                 self.holding = True
@@ -313,6 +317,7 @@ class TaskFitGate:
                         self._light = 0.0
             else:
                 self._light = 0.0
+                self.committed = False    # a task that explains it again is offered anew
         if not (self.gate_open and not self.holding):
             out = [0.0] * len(xt)
         elif self.offering:
@@ -333,7 +338,7 @@ class TaskFitGate:
         k = self._rel_alpha
         lp = self._F_lp
         if len(lp) != len(F):
-            lp = self._F_lp = [0.0] * len(F)
+            lp = self._F_lp = list(F)  # the first sample of a guidance starts the low-pass
         n = a_f = ff = 0.0
         for i, a in enumerate(F):
             li = lp[i] + k * (a - lp[i])
