@@ -17,7 +17,10 @@ from pathlib import Path
 
 import numpy as np
 
+from lfd_ds.errors import ModelFileError
+
 __all__ = [
+    "read_versioned_json",
     "atomic_path",
     "atomic_write_text",
     "atomic_write_bytes",
@@ -137,6 +140,33 @@ def _json_default(obj):
     if isinstance(obj, Path):
         return str(obj)
     raise TypeError(f"object of type {type(obj).__name__} is not JSON serialisable")
+
+
+def read_versioned_json(path: str | os.PathLike, where: str, format_name: str, version: int) -> dict:
+    """Read a versioned JSON file (a model or a classifier file) and check its header.
+
+    Returns the object; raises :class:`~lfd_ds.errors.ModelFileError` naming ``where`` for a missing
+    or unreadable file, text that is not JSON (truncated or corrupted), something other than an
+    object, or another ``format`` or ``version``. The caller checks the body and its hash.
+    """
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ModelFileError(f"{where}: not found") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ModelFileError(f"{where}: not readable ({exc})") from exc
+    try:
+        content = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise ModelFileError(f"{where}: not valid JSON, truncated or corrupted "
+                             f"({exc.msg} at line {exc.lineno})") from exc
+    if not isinstance(content, dict):
+        raise ModelFileError(f"{where}: expected a JSON object, found {type(content).__name__}")
+    if content.get("format") != format_name:
+        raise ModelFileError(f"{where}: expected format {format_name!r}, found {content.get('format')!r}")
+    if content.get("version") != version:
+        raise ModelFileError(f"{where}: expected version {version}, found {content.get('version')!r}")
+    return content
 
 
 def repo_root() -> Path:

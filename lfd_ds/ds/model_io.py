@@ -52,7 +52,7 @@ import json
 import os
 from pathlib import Path
 
-from lfd_ds._io import atomic_write_text, to_jsonable
+from lfd_ds._io import atomic_write_text, read_versioned_json, to_jsonable
 from lfd_ds._version import __version__
 from lfd_ds.errors import ModelFileError
 
@@ -193,23 +193,7 @@ def read_model_file(path: str | os.PathLike) -> dict:
         another format or version, no ``sha256``, or a hash that does not match.
     """
     where = file_label(path)
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ModelFileError(f"{where}: not found") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ModelFileError(f"{where}: not readable ({exc})") from exc
-    try:
-        content = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise ModelFileError(f"{where}: not valid JSON, truncated or corrupted "
-                             f"({exc.msg} at line {exc.lineno})") from exc
-    if not isinstance(content, dict):
-        raise ModelFileError(f"{where}: expected a JSON object, found {type(content).__name__}")
-    if content.get("format") != FORMAT_NAME:
-        raise ModelFileError(f"{where}: expected format {FORMAT_NAME!r}, found {content.get('format')!r}")
-    if content.get("version") != FORMAT_VERSION:
-        raise ModelFileError(f"{where}: expected version {FORMAT_VERSION}, found {content.get('version')!r}")
+    content = read_versioned_json(path, where, FORMAT_NAME, FORMAT_VERSION)
     stored = require_field(content, "sha256", where, str)
     actual = content_hash(content)
     if stored != actual:

@@ -414,7 +414,7 @@ def apply_control(config: ControllerConfig, control) -> ControllerConfig:
     ``ds`` applies to every controller; ``composition`` to the detector controllers (the fixed
     baselines have no h to scale with); ``wrench = "full"`` to the tank detector only: the fixed
     baselines and the learned gate run such a scenario on the force, holding the orientation;
-    ``commit`` to the controllers with the task-fit gate.
+    ``commit`` to the controllers with the task-fit gate, when they run the task adaptation.
     Nothing set: ``config`` itself.
     """
     changes = {}
@@ -425,7 +425,8 @@ def apply_control(config: ControllerConfig, control) -> ControllerConfig:
         changes["composition"] = control.composition
     if control.wrench == "full" and config.kind == "detector" and config.detector_kind == "tank":
         changes["wrench"] = "full"
-    if control.commit is not None and config.task_fit and control.commit != config.commit:
+    if (control.commit is not None and config.task_fit and control.ds == "adaptive"
+            and control.commit != config.commit):
         changes["commit"] = control.commit
         if control.commit == "let-go":
             changes["description"] = f"{config.description}; commits to a task at the let-go"

@@ -32,7 +32,7 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
-from lfd_ds._io import atomic_write_text, to_jsonable
+from lfd_ds._io import atomic_write_text, read_versioned_json, to_jsonable
 from lfd_ds._version import __version__
 from lfd_ds.errors import ConfigError, DataError, ModelFileError
 from lfd_ds.interaction.features import FEATURE_NAMES, N_FEATURES
@@ -327,22 +327,7 @@ class GuidanceClassifier:
 def load_classifier(path: str | os.PathLike) -> GuidanceClassifier:
     """Read and check a classifier file (see the module docstring)."""
     where = f"classifier file {str(path)!r}"
-    try:
-        content = json.loads(Path(path).read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ModelFileError(f"{where}: not found") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ModelFileError(f"{where}: not readable ({exc})") from exc
-    except json.JSONDecodeError as exc:
-        raise ModelFileError(
-            f"{where}: not valid JSON, truncated or corrupted ({exc.msg} at line {exc.lineno})"
-        ) from exc
-    if not isinstance(content, dict):
-        raise ModelFileError(f"{where}: expected a JSON object, found {type(content).__name__}")
-    if content.get("format") != FORMAT_NAME:
-        raise ModelFileError(f"{where}: expected format {FORMAT_NAME!r}, found {content.get('format')!r}")
-    if content.get("version") != FORMAT_VERSION:
-        raise ModelFileError(f"{where}: expected version {FORMAT_VERSION}, found {content.get('version')!r}")
+    content = read_versioned_json(path, where, FORMAT_NAME, FORMAT_VERSION)
     stored = content.get("sha256")
     if not isinstance(stored, str) or stored != hashlib.sha256(_canonical(content)).hexdigest():
         raise ModelFileError(f"{where}: content hash mismatch: the file was edited or corrupted")
