@@ -288,6 +288,12 @@ def test_logs_round_trip_with_their_labels(tmp_path):
     np.testing.assert_allclose(back["force"], tr["force"])
     with pytest.raises(DataError):
         load_logs(tmp_path / "empty")
+    bad = tmp_path / "bad"
+    bad.mkdir()
+    np.savez(bad / "x.npz", t=np.arange(10) * DT, force=np.zeros((10, 3)), contact=np.zeros(10, bool),
+             dt=np.array(float("nan")))
+    with pytest.raises(DataError, match="period dt"):
+        load_logs(bad)
 
 
 def test_the_force_gate_is_trained_and_scored_on_force_scenarios_only():

@@ -16,6 +16,7 @@
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Iterable, Sequence
 from pathlib import Path
@@ -144,13 +145,18 @@ def load_logs(folder) -> list[dict]:
         with np.load(p, allow_pickle=False) as z:
             # the period written with the log; else the median step of t, rounded to 1e-12 s, so
             # the float error of np.arange(n) * dt does not change the detector the features replay
-            dt = float(z["dt"]) if "dt" in z.files else round(float(np.median(np.diff(log.t))), 12)
+            if "dt" in z.files and np.asarray(z["dt"]).size == 1:
+                dt = float(np.asarray(z["dt"], dtype=float).reshape(-1)[0])
+            else:
+                dt = round(float(np.median(np.diff(log.t))), 12)
             v = (
                 np.asarray(z["velocity"], dtype=np.float32)
                 if "velocity" in z.files
                 else np.zeros_like(log.force)
             )
             meta = {k: z[k].item() for k in ("scenario", "family", "seed") if k in z.files}
+        if not (math.isfinite(dt) and dt > 0):
+            raise DataError(f"wrench log {str(p)!r}: expected a period dt > 0 (s), found {dt!r}")
         if v.shape != log.force.shape:
             raise DataError(
                 f"wrench log {str(p)!r}: expected 'velocity' of shape {log.force.shape}, found {v.shape}"
