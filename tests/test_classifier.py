@@ -157,12 +157,13 @@ def test_h_eff_stays_in_the_unit_interval_under_any_input(fitted, forces, speeds
         assert math.isfinite(det.p)
 
 
-def _gate(g, target, held, outside, p, supported=True, quiet=0.0, confirm=0.0):
+def _gate(g, target, held, outside, low, p, supported=True, quiet=0.0, confirm=0.0, release=0.0):
     return gate_step(
         g,
         target,
         held,
         outside,
+        low,
         p,
         supported,
         quiet,
@@ -174,11 +175,12 @@ def _gate(g, target, held, outside, p, supported=True, quiet=0.0, confirm=0.0):
         confirm=confirm,
         rearm=0.6,
         latch=2 * DT,
+        release=release,
     )
 
 
 def test_the_gate_has_hysteresis_confirmation_and_a_latch():
-    st = (0.0, 0.0, 0.0, 0.0)
+    st = (0.0, 0.0, 0.0, 0.0, 0.0)
     st = _gate(*st, 0.5)
     assert st[:2] == (0.0, 0.0)  # between the thresholds: holds
     for _ in range(50):
@@ -187,7 +189,7 @@ def test_the_gate_has_hysteresis_confirmation_and_a_latch():
     st = _gate(*st, 0.5)
     assert st[1] == 1.0  # still holds on
     # confirmation: p must hold for 0.2 s (25 ticks) before the target opens
-    st = (0.0, 0.0, 0.0, 0.0)
+    st = (0.0, 0.0, 0.0, 0.0, 0.0)
     for k in range(24):
         st = _gate(*st, 0.9, confirm=0.2)
         assert st[1] == 0.0, k
@@ -205,6 +207,21 @@ def test_the_gate_has_hysteresis_confirmation_and_a_latch():
     assert st[3] == 0.0 and st[1] == 1.0  # re-armed by a rest
     with pytest.raises(ConfigError):
         LearnedDetector(GuidanceDetector(dt=DT, dim=3, **TANK), GuidanceClassifier(), p_on=0.3, p_off=0.5)
+
+
+def test_the_gate_closes_only_after_release_time_but_a_latch_closes_it_at_once():
+    opened = (1.0, 1.0, 1.0, 0.0, 0.0)
+    # release 0 (the rule off): one doubtful tick closes the target
+    assert _gate(*opened, 0.1)[1] == 0.0
+    # release 3 ticks: two doubtful ticks are ridden out, the third closes
+    st = _gate(*opened, 0.1, release=3 * DT)
+    st = _gate(*st, 0.1, release=3 * DT)
+    assert st[1] == 1.0
+    assert _gate(*_gate(*st, 0.9, release=3 * DT), 0.1, release=3 * DT)[1] == 1.0  # p recovered: reset
+    assert _gate(*st, 0.1, release=3 * DT)[1] == 0.0
+    # leaving the support latches and closes at once, whatever the release time
+    st = _gate(*_gate(*opened, 0.9, supported=False, release=1.0), 0.9, supported=False, release=1.0)
+    assert st[1] == 0.0
 
 
 def _h_eff(clf, F, **gate):

@@ -122,14 +122,12 @@ def test_control_adjusts_the_detector_controllers_and_leaves_the_baselines_force
     for name in CONTROLLERS:
         cfg = apply_control(controller_config(name), spec)
         assert cfg.ds == "null"
-        if name in ("proposed", "paper"):
+        if name in ("proposed", "paper", "proposed-learned"):
             assert cfg.wrench == "full" and cfg.composition == "scaled" and cfg.rotation == ROTATION
             assert cfg.as_dict()["wrench"] == "full"
-        else:                       # fixed baselines (no h to scale with) and the learned gate
-            assert cfg.wrench == "force"
-            if cfg.kind != "detector":
-                assert cfg.composition == "additive"
-    with pytest.raises(ConfigError, match="'full' needs the tank detector"):
+        else:                       # fixed baselines: no h to scale with, no detector for the torque
+            assert cfg.wrench == "force" and cfg.composition == "additive"
+    with pytest.raises(ConfigError, match="'full' needs a guidance detector"):
         controller_config("impedance").replace(wrench="full")
 
 

@@ -17,10 +17,22 @@ from hypothesis import strategies as st
 from lfd_ds.actors.turning import TurningPerson, TurnParams
 from lfd_ds.ds.orientation import OrientationDS, rotation_angle, rotation_vector
 from lfd_ds.errors import ConfigError, DataError
-from lfd_ds.experiments.controllers import DETECTOR, ROTATION, controller_config, make_controller
+from lfd_ds.experiments.controllers import (
+    DETECTOR,
+    LEARNED_GATE,
+    LEARNED_TANK,
+    ROTATION,
+    apply_control,
+    cached_classifier,
+    controller_config,
+    default_classifier_path,
+    make_controller,
+)
 from lfd_ds.experiments.scenarios import ControlSpec, load_scenario
 from lfd_ds.interaction.detector import GuidanceDetector
 from lfd_ds.interaction.fixed_task import FixedTask
+from lfd_ds.interaction.learned_detector import LearnedDetector
+from lfd_ds.interaction.learned_wrench import LearnedWrenchDetector
 from lfd_ds.interaction.wrench_controller import WrenchComplianceController
 from lfd_ds.interaction.wrench_detector import WrenchDetector
 from lfd_ds.robots.kinematics import integrate_quaternion
@@ -242,3 +254,60 @@ def test_the_bias_guard_keeps_the_offset_in_the_sensor_frame_when_the_tool_turns
     with pytest.raises(DataError, match="3x3"):
         MotionComplianceController(lambda x: np.zeros(3), GuidanceDetector(dt=dt, dim=3, **DETECTOR),
                                    Admittance(6.0, 60.0, dt, dim=3)).set_sensor_rotation([[1.0, 0.0]])
+
+
+# -- the learned gate on the full wrench ----------------------------------------------------
+def learned_wrench():
+    def gate():
+        clf = cached_classifier(str(default_classifier_path()))
+        return LearnedDetector(GuidanceDetector(dt=DT, dim=3, **LEARNED_TANK), clf, **LEARNED_GATE)
+    return LearnedWrenchDetector(gate(), detector()), gate()
+
+
+def test_the_learned_gate_on_the_wrench_sees_a_twist_and_keeps_the_force_gate_bit_for_bit():
+    six, alone = learned_wrench()
+    twist = np.zeros(6)
+    twist[5] = 6.0                                               # a persistent 6 N m twist, no force
+    h = []
+    for _ in range(250):
+        six.set_torque(twist[3:])
+        h.append(six.step(twist[:3]))
+    assert 0.5 <= DT * np.argmax(np.array(h) >= 0.5) <= 0.7     # the torque tank's delay (above)
+    # the force-only gate, as proposed-learned had it before: the twist is never seen
+    assert max(alone.step([0.0, 0.0, 0.0]) for _ in range(250)) == 0.0
+    # with no torque, h is the force gate's, tick for tick
+    six.reset()
+    alone.reset()
+    rng = np.random.default_rng(1)
+    F = np.concatenate([rng.normal(0, 1, (200, 3)), np.tile([0.0, 9.0, 0.0], (300, 1)),
+                        rng.normal(0, 1, (200, 3))])
+    V = np.concatenate([np.zeros((200, 3)), np.tile([0.0, 0.08, 0.0], (300, 1)), np.zeros((200, 3))])
+    got, ref = [], []
+    for f, v in zip(F.tolist(), V.tolist(), strict=True):
+        six.set_torque([0.0, 0.0, 0.0])
+        six.set_motion(v)
+        alone.set_motion(v)
+        got.append(six.step(f))
+        ref.append(alone.step(f))
+    assert got == ref and max(ref) > 0.5
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.lists(st.lists(st.one_of(st.floats(-1e6, 1e6), st.just(math.nan), st.just(math.inf)),
+                         min_size=6, max_size=6), min_size=1, max_size=40))
+def test_the_learned_wrench_gate_keeps_h_in_0_1(rows):
+    six, _ = learned_wrench()
+    for row in rows:
+        six.set_torque(row[3:])
+        h = six.step(row[:3])
+        assert 0.0 <= h <= 1.0 and h == max(six.force_h, six.torque_h)
+
+
+def test_proposed_learned_runs_the_full_wrench_and_its_tail_is_the_slower_tank():
+    cfg = apply_control(controller_config("proposed-learned"), ControlSpec(ds="task", wrench="full"))
+    assert cfg.wrench == "full" and cfg.detector == LEARNED_TANK
+    assert cfg.release_detector == DETECTOR           # the torque tank drains slower than the gate's
+    assert controller_config("proposed-learned").release_detector == LEARNED_TANK
+    ctl = make_controller(cfg, FixedTask(None, None), DT)
+    assert isinstance(ctl, WrenchComplianceController)
+    assert isinstance(ctl.translation.detector, LearnedWrenchDetector)

@@ -31,6 +31,7 @@ from collections.abc import Sequence
 import numpy as np
 import numpy.typing as npt
 
+from lfd_ds._vec3 import quat_matrix
 from lfd_ds.errors import ConfigError, DataError
 
 __all__ = ["OrientationDS", "rotation_vector", "rotation_angle", "rotation_matrix"]
@@ -64,10 +65,7 @@ def rotation_vector(q_to: Sequence[float], q: Sequence[float]) -> list[float]:
 
 def rotation_matrix(q: Sequence[float]) -> list[list[float]]:
     """The 3x3 rotation matrix (nested lists) of a quaternion ``(x, y, z, w)``, normalised first."""
-    x, y, z, w = _unit_quaternion("q", q)
-    return [[1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y - z * w), 2.0 * (x * z + y * w)],
-            [2.0 * (x * y + z * w), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z - x * w)],
-            [2.0 * (x * z - y * w), 2.0 * (y * z + x * w), 1.0 - 2.0 * (x * x + y * y)]]
+    return quat_matrix(*_unit_quaternion("q", q))
 
 
 def rotation_angle(q_to: Sequence[float], q: Sequence[float]) -> float:

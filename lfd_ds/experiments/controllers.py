@@ -79,8 +79,11 @@ task's DS alone, or the null DS), the composition, and the wrench:
   brings the tool back to the orientation of the start when h returns to 0 (eq. 1 for the
   rotation; :mod:`lfd_ds.interaction.wrench_controller`). The guards (spike filter, bias
   estimate) act on the force, the bias estimate in the sensor's frame (the tool turns, and an F/T
-  offset turns with it); the torque has the range check. Default ``"force"``: the
-  orientation is held and torques are ignored, as before.
+  offset turns with it); the torque has the range check. With the learned gate
+  (``proposed-learned``) the gate judges the force as on 3-D sessions and a tank with the
+  tank-only controller's values judges the torque alone, ``h = max(h_f, h_tau)``
+  (:mod:`lfd_ds.interaction.learned_wrench`). Default ``"force"``: the orientation is held and
+  torques are ignored, as before.
 
 Comparison controllers (``--compare``), the same task adaptation and limits, no detection:
 ``"admittance-low"`` / ``"admittance-high"`` (fixed admittance ``M = 6``, ``D = 20`` / ``200``,
@@ -115,6 +118,7 @@ from lfd_ds.interaction.detector import GuidanceDetector
 from lfd_ds.interaction.fixed_task import FixedTask
 from lfd_ds.interaction.impedance import FixedImpedance, FixedImpedanceController
 from lfd_ds.interaction.learned_detector import LearnedDetector
+from lfd_ds.interaction.learned_wrench import LearnedWrenchDetector
 from lfd_ds.interaction.limits import CommandLimits
 from lfd_ds.interaction.task_fit import TaskFitGate
 from lfd_ds.interaction.wrench_controller import WrenchComplianceController
@@ -258,10 +262,9 @@ class ControllerConfig:
             raise ConfigError(f"ControllerConfig.ds: expected one of {DS_MODES}, found {self.ds!r}")
         if self.wrench not in WRENCHES:
             raise ConfigError(f"ControllerConfig.wrench: expected one of {WRENCHES}, found {self.wrench!r}")
-        if self.wrench == "full" and (self.kind != "detector" or self.detector_kind != "tank"):
-            raise ConfigError(f"ControllerConfig.wrench: 'full' needs the tank detector (kind 'detector', "
-                              f"detector_kind 'tank'), found kind {self.kind!r}, detector_kind "
-                              f"{self.detector_kind!r}")
+        if self.wrench == "full" and self.kind != "detector":
+            raise ConfigError(f"ControllerConfig.wrench: 'full' needs a guidance detector (kind 'detector'), "
+                              f"found kind {self.kind!r}")
         object.__setattr__(self, "rotation", dict(ROTATION if self.wrench == "full" and not self.rotation
                                                   else self.rotation))
         if self.detector_kind not in DETECTOR_KINDS:
@@ -283,6 +286,17 @@ class ControllerConfig:
     def dt(self) -> float:
         """Control period (s)."""
         return 1.0 / self.control_hz
+
+    @property
+    def release_detector(self) -> dict:
+        """The tank whose drain bounds h after a let-go (the metrics' window that explains a
+        detection after the contact): :attr:`detector`, or, with the learned gate on the full wrench,
+        the slower to drain (larger ``(E_m - E_t) / P_d``, eq. 22) of it and the torque's tank
+        (:data:`DETECTOR`), since either may hold h up."""
+        if self.wrench == "full" and self.detector_kind == "learned":
+            return max((self.detector, DETECTOR),
+                       key=lambda d: (d["tank_size"] - d["trigger"]) / d["dissipation"])
+        return self.detector
 
     def replace(self, **changes) -> ControllerConfig:
         """A copy with some fields changed."""
@@ -412,8 +426,8 @@ def apply_control(config: ControllerConfig, control) -> ControllerConfig:
     :class:`~lfd_ds.experiments.scenarios.ControlSpec`).
 
     ``ds`` applies to every controller; ``composition`` to the detector controllers (the fixed
-    baselines have no h to scale with); ``wrench = "full"`` to the tank detector only: the fixed
-    baselines and the learned gate run such a scenario on the force, holding the orientation;
+    baselines have no h to scale with); ``wrench = "full"`` to the detector controllers (tank or
+    learned gate): the fixed baselines run such a scenario on the force, holding the orientation;
     ``commit`` to the controllers with the task-fit gate, when they run the task adaptation.
     Nothing set: ``config`` itself.
     """
@@ -423,7 +437,7 @@ def apply_control(config: ControllerConfig, control) -> ControllerConfig:
     composition = control.composition
     if composition is not None and config.kind == "detector" and composition != config.composition:
         changes["composition"] = control.composition
-    if control.wrench == "full" and config.kind == "detector" and config.detector_kind == "tank":
+    if control.wrench == "full" and config.kind == "detector":
         changes["wrench"] = "full"
     if (control.commit is not None and config.task_fit and control.ds == "adaptive"
             and control.commit != config.commit):
@@ -482,13 +496,17 @@ def make_controller(config: ControllerConfig | str, task, dt: float, *, workspac
 def _wrench_controller(cfg: ControllerConfig, task, dt: float, arm: Admittance,
                        limits) -> WrenchComplianceController:
     """The 6-D controller of ``wrench = "full"`` (module docstring)."""
-    d, r = cfg.detector, cfg.rotation
+    r = cfg.rotation
+    # the learned gate judges the force; the torque gets the tank-only controller's tank
+    d = DETECTOR if cfg.detector_kind == "learned" else cfg.detector
     det = WrenchDetector(d["mass"], d["damping"], r["detector_mass"], r["detector_damping"],
                          tank_size=d["tank_size"], trigger=d["trigger"], dissipation=d["dissipation"], dt=dt,
                          max_force=d.get("max_force"), max_torque=r["max_torque"],
                          max_acceleration=d.get("max_acceleration"), max_velocity=d.get("max_velocity"),
                          max_angular_acceleration=r["detector_max_acceleration"],
                          max_angular_velocity=r["detector_max_velocity"])
+    if cfg.detector_kind == "learned":
+        det = LearnedWrenchDetector(make_detector(cfg, dt), det)
     translation = MotionComplianceController(
         task, det, arm, composition=cfg.composition, max_speed=cfg.max_speed,
         wrench_filter=SpikeFilter(3, dt, max_force=cfg.max_force) if cfg.spike_filter else None,

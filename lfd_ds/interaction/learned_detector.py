@@ -7,8 +7,8 @@ it is and multiplies its interaction ratio by a gate ``g`` in [0, 1] that a
 
 * the classifier gives ``p`` every tick; the gate's target is 1 once ``p >= p_on`` has held for
   ``confirm_time`` (a persistence rule, as in intentional-contact detectors that ask for 1 s of
-  consistent windows) and 0 as soon as ``p <= p_off`` (hysteresis: between the two the target
-  holds);
+  consistent windows) and 0 once ``p <= p_off`` has held for ``release_time`` (hysteresis: between
+  the two the target holds);
 * a contact whose features leave the *support* of the guidance seen in training for ``latch_time``
   (for example a force that keeps rising for longer than any person's did, or swings straight
   back) is rejected until the force has been off for ``rearm_time``: the classifier is not asked
@@ -62,6 +62,7 @@ def gate_step(
     target: float,
     held: float,
     outside: float,
+    low: float,
     p: float,
     supported: bool,
     quiet: float,
@@ -74,29 +75,35 @@ def gate_step(
     confirm: float = 0.0,
     rearm: float = 0.6,
     latch: float = 0.1,
-) -> tuple[float, float, float, float]:
-    """One step of the gate (pure): returns ``(g, target, held, outside)``.
+    release: float = 0.0,
+) -> tuple[float, float, float, float, float]:
+    """One step of the gate (pure): returns ``(g, target, held, outside, low)``.
 
-    ``held`` is how long ``p >= p_on`` has held (s); the target opens once it reaches ``confirm``
-    and closes once ``p <= p_off``. ``outside`` is how long this contact has stayed outside the
-    classifier's support (``supported`` False while the force is on, ``quiet == 0``; s). Once it
-    reaches ``latch`` the contact is rejected (``p`` taken as 0) until the force has been off for
-    ``rearm`` seconds (``quiet``, s); a shorter excursion (a residual spike) is forgotten.
+    ``held`` is how long ``p >= p_on`` has held (s); the target opens once it reaches ``confirm``.
+    ``low`` is how long ``p <= p_off`` has held (s); the target closes once it reaches ``release``
+    (0: at the first such tick), so a single doubtful window inside a confirmed guidance does not
+    drop it. ``outside`` is how long this contact has stayed outside the classifier's support
+    (``supported`` False while the force is on, ``quiet == 0``; s). Once it reaches ``latch`` the
+    contact is rejected (``p`` taken as 0, the target closed at once, whatever ``release``) until
+    the force has been off for ``rearm`` seconds (``quiet``, s); a shorter excursion (a residual
+    spike) is forgotten.
     """
     if quiet >= rearm:
         outside = 0.0
     elif outside < latch:
         outside = outside + dt if (not supported and quiet == 0.0) else 0.0
-    if outside >= latch - 1e-12:
+    latched = outside >= latch - 1e-12
+    if latched:
         p = 0.0
     held = held + dt if p >= p_on else 0.0
+    low = low + dt if p <= p_off else 0.0
     if p >= p_on and held >= confirm - 1e-12:
         target = 1.0
-    elif p <= p_off:
+    elif latched or (p <= p_off and low >= release - 1e-12):
         target = 0.0
     a = a_up if target > g else a_down
     g = g + a * (target - g)
-    return (0.0 if g < 0.0 else (1.0 if g > 1.0 else g)), target, held, outside
+    return (0.0 if g < 0.0 else (1.0 if g > 1.0 else g)), target, held, outside, low
 
 
 def replay_gate(
@@ -113,20 +120,22 @@ def replay_gate(
     confirm_time: float = 0.0,
     rearm_time: float = 0.6,
     latch_time: float = 0.1,
+    release_time: float = 0.0,
 ) -> np.ndarray:
     """``h_eff`` of a :class:`LearnedDetector` replayed from the tank's ``h``, the classifier's ``p``
     and support test, and the features' quiet time of every tick (the same :func:`gate_step`)."""
     a_up, a_down = -math.expm1(-dt / rise_time), -math.expm1(-dt / fall_time)
-    g, target, held, outside = 0.0, 0.0, 0.0, 0.0
+    g, target, held, outside, low = 0.0, 0.0, 0.0, 0.0, 0.0
     out = np.empty(len(p))
     for k, (pk, sk, qk) in enumerate(
         zip(np.asarray(p).tolist(), np.asarray(supported).tolist(), np.asarray(quiet).tolist(), strict=True)
     ):
-        g, target, held, outside = gate_step(
+        g, target, held, outside, low = gate_step(
             g,
             target,
             held,
             outside,
+            low,
             pk,
             sk,
             qk,
@@ -138,6 +147,7 @@ def replay_gate(
             confirm=confirm_time,
             rearm=rearm_time,
             latch=latch_time,
+            release=release_time,
         )
         out[k] = h[k] * g
     return out
@@ -160,6 +170,8 @@ class LearnedDetector:
         How long the force must be off before a rejected contact may be judged again (s).
     latch_time : float
         How long a contact must stay outside the support to be rejected (s).
+    release_time : float, default 0
+        How long ``p <= p_off`` must hold before the gate closes (s); 0 closes at the first such tick.
 
     Notes
     -----
@@ -181,6 +193,7 @@ class LearnedDetector:
         confirm_time: float = 0.0,
         rearm_time: float = 0.6,
         latch_time: float = 0.1,
+        release_time: float = 0.0,
     ):
         if not isinstance(tank, GuidanceDetector):
             raise ConfigError(f"tank: expected a GuidanceDetector, found {type(tank).__name__}")
@@ -197,12 +210,14 @@ class LearnedDetector:
             ("confirm_time", confirm_time),
             ("rearm_time", rearm_time),
             ("latch_time", latch_time),
+            ("release_time", release_time),
         ):
             if not (math.isfinite(v) and v >= 0):
                 raise ConfigError(f"{name}: expected a time >= 0 (s), found {v!r}")
         self.confirm_time = float(confirm_time)
         self.rearm_time = float(rearm_time)
         self.latch_time = float(latch_time)
+        self.release_time = float(release_time)
         self.tank = tank
         self.classifier = classifier
         self.p_on, self.p_off = float(p_on), float(p_off)
@@ -229,6 +244,7 @@ class LearnedDetector:
         self._target = 0.0
         self._held = 0.0
         self._outside = 0.0
+        self._low = 0.0
         self.p = 0.0
         self._h = 0.0
 
@@ -242,11 +258,12 @@ class LearnedDetector:
         feats = self.features
         vals = feats.update(tank._f, self._v, h, tank.energy, tank.input_power)
         self.p, supported = self.classifier.classify(vals)
-        self.g, self._target, self._held, self._outside = gate_step(
+        self.g, self._target, self._held, self._outside, self._low = gate_step(
             self.g,
             self._target,
             self._held,
             self._outside,
+            self._low,
             self.p,
             supported,
             feats.quiet,
@@ -258,6 +275,7 @@ class LearnedDetector:
             confirm=self.confirm_time,
             rearm=self.rearm_time,
             latch=self.latch_time,
+            release=self.release_time,
         )
         self._h = h * self.g
         return self._h

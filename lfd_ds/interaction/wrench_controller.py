@@ -41,6 +41,7 @@ from lfd_ds.errors import ConfigError, DataError
 from lfd_ds.interaction._tank import clamp_norm
 from lfd_ds.interaction.admittance import Admittance
 from lfd_ds.interaction.controller import MotionComplianceController
+from lfd_ds.interaction.learned_wrench import LearnedWrenchDetector
 from lfd_ds.interaction.wrench_detector import WrenchDetector
 
 __all__ = ["WrenchComplianceController"]
@@ -53,7 +54,9 @@ class WrenchComplianceController:
     Parameters
     ----------
     translation : MotionComplianceController
-        Its detector must be a :class:`~lfd_ds.interaction.wrench_detector.WrenchDetector`.
+        Its detector must be a :class:`~lfd_ds.interaction.wrench_detector.WrenchDetector` (one tank
+        on the 6-D wrench) or a :class:`~lfd_ds.interaction.learned_wrench.LearnedWrenchDetector`
+        (the learned gate on the force, a tank on the torque).
     rotation : Admittance
         The rotational admittance (3-D, kg m^2 and N m s/rad), same period.
     orientation : OrientationDS
@@ -65,9 +68,10 @@ class WrenchComplianceController:
 
     def __init__(self, translation: MotionComplianceController, rotation: Admittance,
                  orientation: OrientationDS, max_angular_speed: float | None = None):
-        if not isinstance(translation.detector, WrenchDetector):
+        if not isinstance(translation.detector, (WrenchDetector, LearnedWrenchDetector)):
             raise ConfigError(f"WrenchComplianceController: expected a translation controller with a "
-                              f"WrenchDetector, found {type(translation.detector).__name__}")
+                              f"WrenchDetector or a LearnedWrenchDetector, found "
+                              f"{type(translation.detector).__name__}")
         if int(rotation.dim) != 3 or not math.isclose(rotation.dt, translation.dt, rel_tol=1e-12):
             raise ConfigError(f"rotation: expected a 3-D admittance at the control period "
                               f"{translation.dt} s, found dim {rotation.dim}, dt {rotation.dt} s")
@@ -75,7 +79,7 @@ class WrenchComplianceController:
         if w_max is not None and not (math.isfinite(w_max) and w_max > 0):
             raise ConfigError(f"max_angular_speed: expected a positive speed (rad/s), found {w_max!r}")
         self._translation = translation
-        self._detector: WrenchDetector = translation.detector
+        self._detector: WrenchDetector | LearnedWrenchDetector = translation.detector
         self._rotation = rotation
         self._orientation = orientation
         self._max_w = None if max_angular_speed is None else float(max_angular_speed)

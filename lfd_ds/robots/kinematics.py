@@ -33,6 +33,7 @@ from typing import NamedTuple
 import numpy as np
 import numpy.typing as npt
 
+from lfd_ds._vec3 import quat_matrix
 from lfd_ds.ds.orientation import rotation_vector
 from lfd_ds.errors import ConfigError
 
@@ -253,18 +254,8 @@ def quat_to_matrix(quat: npt.ArrayLike) -> np.ndarray:
     R : ndarray, shape (..., 3, 3)
     """
     q = np.asarray(quat, dtype=float)
-    x, y, z, w = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
-    R = np.empty(q.shape[:-1] + (3, 3))
-    R[..., 0, 0] = 1 - 2 * (y * y + z * z)
-    R[..., 0, 1] = 2 * (x * y - z * w)
-    R[..., 0, 2] = 2 * (x * z + y * w)
-    R[..., 1, 0] = 2 * (x * y + z * w)
-    R[..., 1, 1] = 1 - 2 * (x * x + z * z)
-    R[..., 1, 2] = 2 * (y * z - x * w)
-    R[..., 2, 0] = 2 * (x * z - y * w)
-    R[..., 2, 1] = 2 * (y * z + x * w)
-    R[..., 2, 2] = 1 - 2 * (x * x + y * y)
-    return R
+    rows = [quat_matrix(*r) for r in q.reshape(-1, 4).tolist()]
+    return np.array(rows, dtype=float).reshape(q.shape[:-1] + (3, 3))
 
 
 def matrix_to_quat(R: npt.ArrayLike) -> np.ndarray:

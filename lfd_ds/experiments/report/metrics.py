@@ -670,7 +670,7 @@ def compute_metrics(res) -> SessionMetrics:
     t, dt, names = res.t, res.dt, list(res.task_names)
     touch = contact_mask(res.person, res.person_state)
     has_h = res.config.has_detector
-    false = false_detections(t, res.h, touch, res.config.detector) if has_h else []
+    false = false_detections(t, res.h, touch, res.config.release_detector) if has_h else []
     # deviation from the reference run
     ref = res.reference
     if ref is not None:
