@@ -157,7 +157,7 @@ def test_h_eff_stays_in_the_unit_interval_under_any_input(fitted, forces, speeds
         assert math.isfinite(det.p)
 
 
-def _gate(g, target, held, outside, low, p, supported=True, quiet=0.0, confirm=0.0, release=0.0):
+def _gate(g, target, held, outside, low, p, supported=True, quiet=0.0, confirm=0.0, close=0.0):
     return gate_step(
         g,
         target,
@@ -175,7 +175,7 @@ def _gate(g, target, held, outside, low, p, supported=True, quiet=0.0, confirm=0
         confirm=confirm,
         rearm=0.6,
         latch=2 * DT,
-        release=release,
+        close=close,
     )
 
 
@@ -209,18 +209,18 @@ def test_the_gate_has_hysteresis_confirmation_and_a_latch():
         LearnedDetector(GuidanceDetector(dt=DT, dim=3, **TANK), GuidanceClassifier(), p_on=0.3, p_off=0.5)
 
 
-def test_the_gate_closes_only_after_release_time_but_a_latch_closes_it_at_once():
+def test_the_gate_closes_only_after_close_time_but_a_latch_closes_it_at_once():
     opened = (1.0, 1.0, 1.0, 0.0, 0.0)
-    # release 0 (the rule off): one doubtful tick closes the target
+    # close time 0 (the rule off): one doubtful tick closes the target
     assert _gate(*opened, 0.1)[1] == 0.0
-    # release 3 ticks: two doubtful ticks are ridden out, the third closes
-    st = _gate(*opened, 0.1, release=3 * DT)
-    st = _gate(*st, 0.1, release=3 * DT)
+    # close time 3 ticks: two doubtful ticks are ridden out, the third closes
+    st = _gate(*opened, 0.1, close=3 * DT)
+    st = _gate(*st, 0.1, close=3 * DT)
     assert st[1] == 1.0
-    assert _gate(*_gate(*st, 0.9, release=3 * DT), 0.1, release=3 * DT)[1] == 1.0  # p recovered: reset
-    assert _gate(*st, 0.1, release=3 * DT)[1] == 0.0
-    # leaving the support latches and closes at once, whatever the release time
-    st = _gate(*_gate(*opened, 0.9, supported=False, release=1.0), 0.9, supported=False, release=1.0)
+    assert _gate(*_gate(*st, 0.9, close=3 * DT), 0.1, close=3 * DT)[1] == 1.0  # p recovered: reset
+    assert _gate(*st, 0.1, close=3 * DT)[1] == 0.0
+    # leaving the support latches and closes at once, whatever the close time
+    st = _gate(*_gate(*opened, 0.9, supported=False, close=1.0), 0.9, supported=False, close=1.0)
     assert st[1] == 0.0
 
 

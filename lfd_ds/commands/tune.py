@@ -9,7 +9,7 @@ import math
 from lfd_ds._io import to_jsonable, write_json
 from lfd_ds.data.wrench_logs import load_wrench_log
 from lfd_ds.errors import ConfigError
-from lfd_ds.experiments.controllers import CONTROL_HZ, DETECTOR
+from lfd_ds.experiments.controllers import CONTROL_HZ, DETECTOR, LEARNED_GATE
 from lfd_ds.interaction.classifier import load_classifier
 from lfd_ds.interaction.log_tuning import tune_from_logs
 
@@ -35,6 +35,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--delay", type=float, default=1.0, help="wanted detection delay (s, default 1.0)")
     parser.add_argument("--ratio", type=float, default=2.0, help="E_m / E_t of the candidates (default 2)")
     parser.add_argument("--classifier", help="also choose this classifier's threshold p_on")
+    parser.add_argument(
+        "--close-time",
+        type=float,
+        default=LEARNED_GATE["close_time"],
+        help="how long p(guidance) must stay low before the gate closes (s, kept fixed; default "
+        f"{LEARNED_GATE['close_time']:g}, the shipped gate's)",
+    )
     parser.add_argument("--json", metavar="PATH", help="also write the result as JSON")
 
 
@@ -60,6 +67,8 @@ def _worst(values, logs, n: int = 5, largest: bool = False) -> list:
 def run(args: argparse.Namespace) -> int:
     if not (math.isfinite(args.delay) and args.delay > 0):
         raise ConfigError(f"--delay: expected a positive time (s), found {args.delay}")
+    if not (math.isfinite(args.close_time) and args.close_time >= 0):
+        raise ConfigError(f"--close-time: expected a time >= 0 (s), found {args.close_time}")
     dt = 1.0 / CONTROL_HZ
     guidance = [load_wrench_log(p) for p in _expand(args.guidance)]
     disturbances = [load_wrench_log(p) for p in _expand(args.disturbances)]
@@ -73,6 +82,7 @@ def run(args: argparse.Namespace) -> int:
         ratio=args.ratio,
         classifier=clf,
         contacts=[g.resampled_contact(dt) for g in guidance],
+        close_time=args.close_time,
         **fixed,
     )
     print(

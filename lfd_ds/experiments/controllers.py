@@ -185,7 +185,7 @@ LEARNED_TANK = {**DETECTOR, "tank_size": 1.0, "trigger": 0.5, "dissipation": 1.5
 #: times (s). Tank and gate as chosen by ``lfd-ds tune --delay 0.9 --classifier ...`` on the
 #: training logs (seeds 100-101, no slow wobble; README, "Learned guidance detection").
 LEARNED_GATE = {"p_on": 0.7, "p_off": 0.3, "rise_time": 0.1, "fall_time": 0.1, "confirm_time": 0.3,
-                "rearm_time": 0.6, "latch_time": 0.1}
+                "rearm_time": 0.6, "latch_time": 0.1, "close_time": 0.0}
 #: Continuous-time gain of the proposed controller's (matching-law) task adaptation (s/m^2).
 PROPOSED_GAIN = 100.0
 

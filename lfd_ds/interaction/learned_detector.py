@@ -7,7 +7,7 @@ it is and multiplies its interaction ratio by a gate ``g`` in [0, 1] that a
 
 * the classifier gives ``p`` every tick; the gate's target is 1 once ``p >= p_on`` has held for
   ``confirm_time`` (a persistence rule, as in intentional-contact detectors that ask for 1 s of
-  consistent windows) and 0 once ``p <= p_off`` has held for ``release_time`` (hysteresis: between
+  consistent windows) and 0 once ``p <= p_off`` has held for ``close_time`` (hysteresis: between
   the two the target holds);
 * a contact whose features leave the *support* of the guidance seen in training for ``latch_time``
   (for example a force that keeps rising for longer than any person's did, or swings straight
@@ -75,16 +75,16 @@ def gate_step(
     confirm: float = 0.0,
     rearm: float = 0.6,
     latch: float = 0.1,
-    release: float = 0.0,
+    close: float = 0.0,
 ) -> tuple[float, float, float, float, float]:
     """One step of the gate (pure): returns ``(g, target, held, outside, low)``.
 
     ``held`` is how long ``p >= p_on`` has held (s); the target opens once it reaches ``confirm``.
-    ``low`` is how long ``p <= p_off`` has held (s); the target closes once it reaches ``release``
+    ``low`` is how long ``p <= p_off`` has held (s); the target closes once it reaches ``close``
     (0: at the first such tick), so a single doubtful window inside a confirmed guidance does not
     drop it. ``outside`` is how long this contact has stayed outside the classifier's support
     (``supported`` False while the force is on, ``quiet == 0``; s). Once it reaches ``latch`` the
-    contact is rejected (``p`` taken as 0, the target closed at once, whatever ``release``) until
+    contact is rejected (``p`` taken as 0, the target closed at once, whatever ``close``) until
     the force has been off for ``rearm`` seconds (``quiet``, s); a shorter excursion (a residual
     spike) is forgotten.
     """
@@ -99,7 +99,7 @@ def gate_step(
     low = low + dt if p <= p_off else 0.0
     if p >= p_on and held >= confirm - 1e-12:
         target = 1.0
-    elif latched or (p <= p_off and low >= release - 1e-12):
+    elif latched or (p <= p_off and low >= close - 1e-12):
         target = 0.0
     a = a_up if target > g else a_down
     g = g + a * (target - g)
@@ -120,7 +120,7 @@ def replay_gate(
     confirm_time: float = 0.0,
     rearm_time: float = 0.6,
     latch_time: float = 0.1,
-    release_time: float = 0.0,
+    close_time: float = 0.0,
 ) -> np.ndarray:
     """``h_eff`` of a :class:`LearnedDetector` replayed from the tank's ``h``, the classifier's ``p``
     and support test, and the features' quiet time of every tick (the same :func:`gate_step`)."""
@@ -147,7 +147,7 @@ def replay_gate(
             confirm=confirm_time,
             rearm=rearm_time,
             latch=latch_time,
-            release=release_time,
+            close=close_time,
         )
         out[k] = h[k] * g
     return out
@@ -170,7 +170,7 @@ class LearnedDetector:
         How long the force must be off before a rejected contact may be judged again (s).
     latch_time : float
         How long a contact must stay outside the support to be rejected (s).
-    release_time : float, default 0
+    close_time : float, default 0
         How long ``p <= p_off`` must hold before the gate closes (s); 0 closes at the first such tick.
 
     Notes
@@ -193,7 +193,7 @@ class LearnedDetector:
         confirm_time: float = 0.0,
         rearm_time: float = 0.6,
         latch_time: float = 0.1,
-        release_time: float = 0.0,
+        close_time: float = 0.0,
     ):
         if not isinstance(tank, GuidanceDetector):
             raise ConfigError(f"tank: expected a GuidanceDetector, found {type(tank).__name__}")
@@ -210,14 +210,14 @@ class LearnedDetector:
             ("confirm_time", confirm_time),
             ("rearm_time", rearm_time),
             ("latch_time", latch_time),
-            ("release_time", release_time),
+            ("close_time", close_time),
         ):
             if not (math.isfinite(v) and v >= 0):
                 raise ConfigError(f"{name}: expected a time >= 0 (s), found {v!r}")
         self.confirm_time = float(confirm_time)
         self.rearm_time = float(rearm_time)
         self.latch_time = float(latch_time)
-        self.release_time = float(release_time)
+        self.close_time = float(close_time)
         self.tank = tank
         self.classifier = classifier
         self.p_on, self.p_off = float(p_on), float(p_off)
@@ -275,7 +275,7 @@ class LearnedDetector:
             confirm=self.confirm_time,
             rearm=self.rearm_time,
             latch=self.latch_time,
-            release=self.release_time,
+            close=self.close_time,
         )
         self._h = h * self.g
         return self._h

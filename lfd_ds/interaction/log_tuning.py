@@ -123,6 +123,7 @@ def tune_from_logs(
     p_ons: Sequence[float] = P_ONS,
     confirm_times: Sequence[float] = CONFIRM_TIMES,
     contacts: Sequence[np.ndarray | None] | None = None,
+    close_time: float = 0.0,
 ) -> LogTuning:
     """Choose the tank (and the classifier's threshold) from recorded logs (module docstring).
 
@@ -146,6 +147,8 @@ def tune_from_logs(
         The gate's grid.
     contacts : sequence of (ndarray or None), optional
         Per guidance log, who touched the tool (the onset is its first contact).
+    close_time : float, default 0
+        The gate's close time (s), kept fixed while the grid is searched.
     """
     if not guidance:
         raise DataError("tune: expected at least one guidance log, found none")
@@ -223,6 +226,7 @@ def tune_from_logs(
         ratio,
         p_ons,
         confirm_times,
+        close_time,
     )
 
 
@@ -255,6 +259,7 @@ def _tune_gate(
     ratio,
     p_ons,
     confirm_times,
+    close_time,
 ) -> LogTuning:
     used = set(classifier._columns_names())
     if used & set(TANK_FEATURES):
@@ -281,6 +286,7 @@ def _tune_gate(
                     "rise_time": 0.1,
                     "fall_time": 0.1,
                     "confirm_time": c,
+                    "close_time": close_time,
                 }
                 gd = [
                     _delay(replay_gate(h, *inp, dt, **gate), s, dt)
