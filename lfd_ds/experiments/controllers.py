@@ -181,9 +181,11 @@ DETECTOR_KINDS = ("tank", "learned")
 #: The tank under the learned gate: more sensitive than A.6's (the gate rejects what it lets through);
 #: chosen by ``lfd-ds tune`` on training logs (see the README).
 LEARNED_TANK = {**DETECTOR, "tank_size": 1.0, "trigger": 0.5, "dissipation": 1.5}
-#: The gate: thresholds of p(guidance), its time constants, the confirmation, re-arming and latch
-#: times (s). Tank and gate as chosen by ``lfd-ds tune --delay 0.9 --classifier ...`` on the
-#: training logs (seeds 100-101, no slow wobble; README, "Learned guidance detection").
+#: The gate: thresholds of p(guidance), its time constants, the confirmation, re-arming, latch and
+#: close times (s). Tank and gate as chosen by ``lfd-ds tune --delay 0.9 --classifier ...`` on the
+#: training logs (seeds 100-101, no slow wobble; README, "Learned guidance detection"). A close time
+#: of 0.1 s helps hesitant people and similar-task switches but doubles what a slow wobble drags the
+#: robot (README, "The close time"), so it is off.
 LEARNED_GATE = {"p_on": 0.7, "p_off": 0.3, "rise_time": 0.1, "fall_time": 0.1, "confirm_time": 0.3,
                 "rearm_time": 0.6, "latch_time": 0.1, "close_time": 0.0}
 #: Continuous-time gain of the proposed controller's (matching-law) task adaptation (s/m^2).
