@@ -352,3 +352,15 @@ def test_training_from_simulation_and_from_its_logs_gives_one_classifier(tmp_pat
     files = [train_classifier(traces=trs, held_out=(), tank=TANK, hidden=4)[0].save(tmp_path / f"{i}.json")
              for i, trs in enumerate((traces, load_logs(tmp_path)))]
     assert files[0].read_bytes() == files[1].read_bytes()      # the file itself, bit for bit
+
+
+def test_the_shipped_classifier_is_what_training_writes_now():
+    """Its record says what ``lfd-ds classifier train --out classifier`` runs with today: the force
+    scenarios of the default suite but the held-out family, the training seeds, the gate's tank."""
+    from lfd_ds.experiments.controllers import LEARNED_TANK, default_classifier_path
+    from lfd_ds.experiments.detection import HELD_OUT_FAMILIES, TRAIN_SEEDS
+
+    rec = load_classifier(default_classifier_path()).training_
+    assert rec["tank"] == LEARNED_TANK
+    assert rec["held_out_families"] == list(HELD_OUT_FAMILIES) and rec["seeds"] == list(TRAIN_SEEDS)
+    assert rec["scenarios"] == 48 and rec["sessions"] == 96
