@@ -311,3 +311,11 @@ def test_proposed_learned_runs_the_full_wrench_and_its_tail_is_the_slower_tank()
     ctl = make_controller(cfg, FixedTask(None, None), DT)
     assert isinstance(ctl, WrenchComplianceController)
     assert isinstance(ctl.translation.detector, LearnedWrenchDetector)
+
+
+def test_the_learned_wrench_gate_refuses_a_malformed_force_in_one_line():
+    six, _ = learned_wrench()
+    for bad in ([1.0, 2.0], "abc", [[1.0, 2.0, 3.0, 4.0]]):
+        with pytest.raises(DataError, match="force: expected"):
+            six.step(bad)
+    assert six.h == 0.0                                  # nothing was processed

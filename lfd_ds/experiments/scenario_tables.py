@@ -66,6 +66,14 @@ class _Where:
             raise self.fail(prefix + unknown[0], f"one of {sorted(allowed)}", unknown[0])
         return dict(data)
 
+    def required(self, data, allowed: Sequence[str], needed: Sequence[str]) -> dict:
+        """:meth:`keys`, and each of ``needed`` must be there."""
+        d = self.keys(data, allowed)
+        for req in needed:
+            if req not in d:
+                raise self.fail(req, "a value (required)", None)
+        return d
+
     def number(
         self, key: str, v, *, low: float | None = None, positive: bool = False, integer: bool = False
     ) -> float:
@@ -127,12 +135,7 @@ class GuidanceSpec:
 
     @classmethod
     def from_dict(cls, data, where: str = "guidance") -> GuidanceSpec:
-        w = _Where(where)
-        d = w.keys(data, cls.KEYS)
-        for req in ("start", "goal"):
-            if req not in d:
-                raise w.fail(req, "a value (required)", None)
-        return cls(**d)
+        return cls(**_Where(where).required(data, cls.KEYS, ("start", "goal")))
 
     def __post_init__(self):
         w = _Where("guidance")
@@ -208,12 +211,7 @@ class DisturbanceSpec:
 
     @classmethod
     def from_dict(cls, data, where: str = "disturbance") -> DisturbanceSpec:
-        w = _Where(where)
-        d = w.keys(data, cls.KEYS)
-        for req in ("kind", "start"):
-            if req not in d:
-                raise w.fail(req, "a value (required)", None)
-        return cls(**d)
+        return cls(**_Where(where).required(data, cls.KEYS, ("kind", "start")))
 
     def __post_init__(self):
         w = _Where(f"disturbance ({self.kind})")

@@ -33,13 +33,11 @@ from collections.abc import Sequence
 import numpy as np
 import numpy.typing as npt
 
-from lfd_ds.errors import ConfigError
+from lfd_ds.errors import ConfigError, DataError
 from lfd_ds.interaction.learned_detector import LearnedDetector
 from lfd_ds.interaction.wrench_detector import WrenchDetector
 
 __all__ = ["LearnedWrenchDetector"]
-
-_ZERO = (0.0, 0.0, 0.0)
 
 
 class LearnedWrenchDetector:
@@ -73,7 +71,7 @@ class LearnedWrenchDetector:
                               f"found {torque.dt} s")
         self.force_detector = force
         self.torque_detector = torque
-        self._zero = list(_ZERO)
+        self._zero = [0.0, 0.0, 0.0]
         self.reset()
 
     @property
@@ -105,9 +103,12 @@ class LearnedWrenchDetector:
 
     def step(self, force) -> float:
         """One sample: ``force`` (N, 3 values) with the torque of :meth:`set_torque`; returns h."""
-        f = [float(a) for a in np.asarray(force, dtype=float).reshape(-1)]
+        try:
+            f = np.asarray(force, dtype=float).reshape(-1).tolist()
+        except (TypeError, ValueError):
+            raise DataError(f"force: expected 3 numbers, found {force!r}") from None
         if len(f) != 3:
-            raise ConfigError(f"force: expected 3 values, found {len(f)}")
+            raise DataError(f"force: expected shape (3,), found {len(f)} values")
         return self._step_list(f)
 
     # -- read-only state -----------------------------------------------------------------

@@ -14,7 +14,8 @@ releasing); a *let-go* ends a run of contact. A *detection* is ``h >= 0.5`` (:da
     Detection episodes (maximal runs of ``h >= 0.5``) that no person explains. An episode is
     explained while it lies in the union of the windows ``[contact, let-go + T_d + margin)``, where
     ``T_d`` is :func:`~lfd_ds.interaction.tuning.predicted_release_time` for the h at the let-go
-    (the time the tank needs to drain with no input power, eq. 22) and the margin is
+    (the time the tank needs to drain with no input power, eq. 22; the slower tank's when two
+    drive h, :attr:`~lfd_ds.experiments.controllers.ControllerConfig.release_detector`) and the margin is
     :data:`RELEASE_MARGIN`. An episode that starts without contact is false as a whole; one that
     starts with a person but outlasts its window (a detector kept up by a sensor offset) is false
     from where its window ends. Each is listed with its start and the false time it lasts.
