@@ -137,3 +137,37 @@ def test_bad_parameters():
         TaskFitGate(object())
     with pytest.raises(ConfigError, match="assist"):
         TaskFitGate(TaskAdaptation({"a": LinearDS(-1.0)}), assist=0.0)
+
+
+def _guide_off_field(gate, angle_deg, seconds, x=(0.0, 0.0)):
+    """A person who moves at 0.15 m/s at ``angle_deg`` from task b's field, wherever the robot is
+    (pushing 5 N along the motion); returns whether b ever explained the guidance."""
+    x = np.array(x, dtype=float)
+    c, s = np.cos(np.radians(angle_deg)), np.sin(np.radians(angle_deg))
+    ever = False
+    for _ in range(int(round(seconds / DT))):
+        d = np.array([0.0, 1.0]) - x
+        d /= np.linalg.norm(d)
+        u = np.array([c * d[0] - s * d[1], s * d[0] + c * d[1]])
+        gate.step(x, 0.15 * u, DT, h=0.9, force=5.0 * u)
+        ever = ever or (gate.explained and gate.active_task == "b")
+        x = x + 0.15 * u * DT
+    return ever
+
+
+def test_a_guidance_22_degrees_off_a_task_does_not_explain_it():
+    # the default gate (20 degrees) stays a passive follower; the old 25 degrees committed to b
+    assert not _guide_off_field(_gate(), 22.0, 1.5)
+    assert _guide_off_field(_gate(fit_angle=25.0), 22.0, 1.5)
+    assert _guide_off_field(_gate(), 10.0, 1.5)                  # 10 degrees off: b explains it
+
+
+def test_a_brief_fit_is_not_evidence():
+    # b wins the beliefs after about 0.16 s of guidance along it; 0.24 s more of fit (a person
+    # heading for a decoy first) is short of the 0.3 s of evidence, and was enough with 0.2 s
+    g = _gate()
+    _drive(g, [0.0, 0.15], [0.0, 5.0], 0.9, 0.4)
+    assert not g.explained and g.active_task == "null"
+    g = _gate(evidence=0.2)
+    _drive(g, [0.0, 0.15], [0.0, 5.0], 0.9, 0.4)
+    assert g.explained and g.active_task == "b"

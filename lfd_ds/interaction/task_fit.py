@@ -13,8 +13,18 @@ adds the missing case:
 * **The rule.** During a guidance the winner task ``w`` *explains* it when, over the last
   ``window`` seconds (an exponential average, and at least ``evidence`` seconds of samples in
   which the person pushes with more than ``min_force``), the measured velocity points where the
-  task's field points, ``cos(x_r', f_w(x)) >= cos(fit_angle)`` (25 degrees), and the person does
-  not hold the robot back against the field, ``-F . f_w / |f_w| <= oppose_force`` (2 N).
+  task's field points, ``cos(x_r', f_w(x)) >= cos(fit_angle)`` (20 degrees), and the person does
+  not hold the robot back against the field, ``-F . f_w / |f_w| <= oppose_force`` (2 N). The
+  average has a time constant ``window`` of 0.5 s and needs ``evidence`` of 0.3 s.
+
+  Why these values (chosen on seeds 0-4 of the people, switch and fig13 scenarios of the default
+  suite; README, "The task-fit gate's angle"): at first they were 25 degrees, 0.25 s and 0.2 s.
+  Then a person who guided the tool to a point 10-15 cm beside a task's attractor moved, for the
+  last 0.3 s of the way, within 20-25 degrees of that task's field; the robot committed, pulled,
+  and was held back (a wrong switch in 15 of 20 runs). A person who first heads off toward a decoy
+  fitted another task for 0.13-0.23 s. The stricter values cost recognition time: Fig. 13's
+  first recognition comes 0.3-0.5 s later, and a similar-task switch up to 0.1 s later
+  (under the 2 s target).
 * **Proactive follower** (the paper's role) only while the winner explains the guidance.
   **Passive follower** otherwise, once the guidance is detected (``h >= h_passive``, 0.5): the task
   velocity is zero and the robot follows the admittance alone. Below ``h_passive`` the robot keeps
@@ -118,10 +128,10 @@ class TaskFitGate:
         *,
         h_guided: float = 0.1,
         h_passive: float = 0.5,
-        fit_angle: float = 25.0,
+        fit_angle: float = 20.0,
         oppose_force: float = 2.0,
-        window: float = 0.25,
-        evidence: float = 0.2,
+        window: float = 0.5,
+        evidence: float = 0.3,
         min_force: float = 1.0,
         min_speed: float = 0.02,
         assist: float = 1.0,
