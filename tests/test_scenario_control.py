@@ -47,6 +47,9 @@ def _scenario(**kw) -> Scenario:
          "key 'torque': expected true (a moment, N m) or false (a force, N), found 'yes'"),
         ({"expect": {"velocity_rms_mps": 0}}, "key 'velocity_rms_mps': expected a number > 0, found 0"),
         ({"expect": {"handback_step_mps": "small"}}, "key 'handback_step_mps'"),
+        ({"control": {"fit_angle": 90}}, "key 'fit_angle': expected an angle in (0, 90) degrees, found 90"),
+        ({"control": {"fit_window": -0.1}}, "key 'fit_window': expected a number >= 0, found -0.1"),
+        ({"control": {"fit_evidence": "long"}}, "key 'fit_evidence': expected a number >= 0, found 'long'"),
     ],
 )
 def test_bad_values_give_one_line_naming_key_expected_and_found(kw, needle):
@@ -192,3 +195,41 @@ def test_commit_let_go_reaches_the_task_fit_gate_and_a_suite_can_set_it(tmp_path
     assert apply_control(controller_config("paper"), sc.control).commit == "explained"  # no gate there
     with pytest.raises(ConfigError, match="commit"):
         ControlSpec.from_dict({"commit": "later"})
+
+
+def test_the_task_fit_keys_reach_the_gate_and_a_suite_can_set_them(tmp_path):
+    import math
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    from lfd_ds.interaction.task_fit import TaskFitGate
+
+    script = Path(__file__).resolve().parents[1] / "scenarios" / "suites" / "make_suites.py"
+    args = ["--control", "fit_angle=25", "--control", "fit_window=0.25", "--control", "fit_evidence=0.2",
+            "--only", "fig13,people-conflicting", "--out", str(tmp_path)]
+    out = subprocess.run([sys.executable, str(script), *args], check=True, capture_output=True, text=True)
+    assert "2 scenario files" in out.stdout
+    suite = {s.name: s for s in load_suite(tmp_path)}
+    assert set(suite) == {"fig13", "people-conflicting"}
+    sc = suite["people-conflicting"]
+    assert sc.control.task_fit == {"fit_angle": 25.0, "window": 0.25, "evidence": 0.2}
+    assert sc.as_dict()["control"] == {"ds": "adaptive", "composition": None, "wrench": "force",
+                                       "fit_angle": 25.0, "fit_window": 0.25, "fit_evidence": 0.2}
+    cfg = apply_control(controller_config("proposed"), sc.control)
+    assert cfg.as_dict()["task_fit"] == {"fit_angle": 25.0, "window": 0.25, "evidence": 0.2}
+    tasks = {n: (lambda x: -x) for n in sc.named_tasks}
+    gate = make_task(cfg, tasks, initial=sc.task)
+    assert isinstance(gate, TaskFitGate) and (gate.window, gate.evidence) == (0.25, 0.2)
+    assert math.isclose(gate.cos_fit, math.cos(math.radians(25.0)))
+    default = make_task(controller_config("proposed"), tasks, initial=sc.task)
+    assert math.isclose(default.cos_fit, math.cos(math.radians(20.0)))
+    assert (default.window, default.evidence) == (0.5, 0.3)
+    assert "task_fit" not in controller_config("proposed").as_dict()          # earlier rows print as before
+    assert apply_control(controller_config("paper"), sc.control).task_fit_params == {}   # no gate there
+    with pytest.raises(ConfigError, match="task_fit_params"):
+        controller_config("proposed").replace(task_fit_params={"angle": 3})
+    bad = subprocess.run([sys.executable, str(script), "--control", "fit_angle=25", "--only", "nope",
+                          "--out", str(tmp_path)], capture_output=True, text=True)
+    assert bad.returncode != 0
+    assert "expected names of the default suite's scenarios, found 'nope'" in bad.stderr

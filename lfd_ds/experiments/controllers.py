@@ -178,6 +178,8 @@ ROTATION = {"detector_mass": 1.0, "detector_damping": 2.0, "detector_max_acceler
             "detector_max_velocity": 2.0, "max_torque": 30.0, "mass": [1.0, 1.0, 0.5], "damping": 15.0,
             "max_velocity": 1.0, "ds_gain": 10.0 / 15.0, "ds_max_speed": 0.5, "max_angular_speed": 1.0}
 DETECTOR_KINDS = ("tank", "learned")
+#: The task-fit gate's arguments a configuration (or a scenario's ``[control]``) may set.
+TASK_FIT_PARAMS = ("fit_angle", "window", "evidence")
 #: The tank under the learned gate: more sensitive than A.6's (the gate rejects what it lets through);
 #: chosen by ``lfd-ds tune`` on training logs (see the README).
 LEARNED_TANK = {**DETECTOR, "tank_size": 1.0, "trigger": 0.5, "dissipation": 1.5}
@@ -225,6 +227,9 @@ class ControllerConfig:
         When the task-fit gate commits to a task that explains the guidance: at once (default), or
         only at the let-go, offering :data:`LET_GO_ASSIST` of its field until then
         (:mod:`lfd_ds.interaction.task_fit`).
+    task_fit_params : dict
+        Arguments of the task-fit gate other than its defaults (``fit_angle``, ``window``,
+        ``evidence``; a scenario's ``[control] fit_angle``, ``fit_window``, ``fit_evidence``).
     limits : CommandLimits or None
         Speed and acceleration limits on every command (the workspace box comes from the tasks).
     """
@@ -251,6 +256,7 @@ class ControllerConfig:
     wrench: str = "force"
     rotation: Mapping = field(default_factory=dict)
     commit: str = "explained"
+    task_fit_params: Mapping = field(default_factory=dict)
 
     def __post_init__(self):
         if self.kind not in KINDS:
@@ -277,6 +283,14 @@ class ControllerConfig:
             raise ConfigError("ControllerConfig: the spike filter and the bias estimate guard the detector; "
                               f"expected kind 'detector', found {self.kind!r}")
         object.__setattr__(self, "detector", dict(self.detector))
+        object.__setattr__(self, "task_fit_params", dict(self.task_fit_params))
+        unknown = sorted(set(self.task_fit_params) - set(TASK_FIT_PARAMS))
+        if unknown:
+            raise ConfigError(f"ControllerConfig.task_fit_params: expected keys among "
+                              f"{list(TASK_FIT_PARAMS)}, found {unknown[0]!r}")
+        if self.task_fit_params and not self.task_fit:
+            raise ConfigError("ControllerConfig.task_fit_params: expected task_fit = True (the gate they "
+                              "set), found task_fit = False")
         object.__setattr__(self, "admittance", dict(self.admittance))
 
     @property
@@ -323,6 +337,8 @@ class ControllerConfig:
                 out["gate"] = dict(self.gate)
         if self.commit != "explained":       # only when set: earlier files print as before
             out["commit"] = self.commit
+        if self.task_fit_params:             # only when set: earlier files print as before
+            out["task_fit"] = dict(self.task_fit_params)
         if self.ds != "adaptive":            # only when set: earlier files print as before
             out["ds"] = self.ds
         if self.wrench == "full":
@@ -430,7 +446,8 @@ def apply_control(config: ControllerConfig, control) -> ControllerConfig:
     ``ds`` applies to every controller; ``composition`` to the detector controllers (the fixed
     baselines have no h to scale with); ``wrench = "full"`` to the detector controllers (tank or
     learned gate): the fixed baselines run such a scenario on the force, holding the orientation;
-    ``commit`` to the controllers with the task-fit gate, when they run the task adaptation.
+    ``commit`` and the gate's ``fit_angle``, ``fit_window`` and ``fit_evidence`` to the
+    controllers with the task-fit gate, when they run the task adaptation.
     Nothing set: ``config`` itself.
     """
     changes = {}
@@ -446,6 +463,12 @@ def apply_control(config: ControllerConfig, control) -> ControllerConfig:
         changes["commit"] = control.commit
         if control.commit == "let-go":
             changes["description"] = f"{config.description}; commits to a task at the let-go"
+    fit = control.task_fit
+    if fit and config.task_fit and control.ds == "adaptive" and {**config.task_fit_params, **fit} != dict(
+            config.task_fit_params):
+        changes["task_fit_params"] = {**config.task_fit_params, **fit}
+        changes["description"] = (f"{changes.get('description', config.description)}; task-fit gate "
+                                  + ", ".join(f"{k} {v:g}" for k, v in changes["task_fit_params"].items()))
     return config.replace(**changes) if changes else config
 
 
@@ -465,7 +488,8 @@ def make_task(config: ControllerConfig, tasks, *, initial: str) -> TaskAdaptatio
                                 law=config.adaptation_law)
     if not config.task_fit:
         return adaptation
-    return TaskFitGate(adaptation, assist=LET_GO_ASSIST if config.commit == "let-go" else 1.0)
+    return TaskFitGate(adaptation, assist=LET_GO_ASSIST if config.commit == "let-go" else 1.0,
+                       **config.task_fit_params)
 
 
 def make_controller(config: ControllerConfig | str, task, dt: float, *, workspace=None):

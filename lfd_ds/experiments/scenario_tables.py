@@ -421,15 +421,23 @@ class ControlSpec:
         Detection and admittance on the force (default) or on force and torque.
     commit : {"explained", "let-go"} or None
         When the task-fit gate commits; None: the controller's own ("explained").
+    fit_angle, fit_window, fit_evidence : float or None
+        The task-fit gate's largest angle between the guided motion and the task's field
+        (degrees, in (0, 90)), the time constant of its average (s, >= 0) and the least evidence
+        (s, >= 0) (:class:`~lfd_ds.interaction.task_fit.TaskFitGate` ``fit_angle``, ``window``,
+        ``evidence``); None: the gate's own (20, 0.5, 0.3).
     """
 
     ds: str = "adaptive"
     composition: str | None = None
     wrench: str = "force"
     commit: str | None = None
+    fit_angle: float | None = None
+    fit_window: float | None = None
+    fit_evidence: float | None = None
 
     #: keys left out of :meth:`Scenario.as_dict` at their default (None)
-    OPTIONAL = ("commit",)
+    OPTIONAL = ("commit", "fit_angle", "fit_window", "fit_evidence")
 
     @classmethod
     def from_dict(cls, data, where: str = "control") -> ControlSpec:
@@ -443,6 +451,20 @@ class ControlSpec:
         w.choice("wrench", self.wrench, WRENCHES)
         if self.commit is not None:
             w.choice("commit", self.commit, COMMITS)
+        if self.fit_angle is not None:
+            angle = w.number("fit_angle", self.fit_angle, positive=True)
+            if angle >= 90.0:
+                raise w.fail("fit_angle", "an angle in (0, 90) degrees", self.fit_angle)
+            object.__setattr__(self, "fit_angle", angle)
+        for key in ("fit_window", "fit_evidence"):
+            if getattr(self, key) is not None:
+                object.__setattr__(self, key, w.number(key, getattr(self, key), low=0.0))
+
+    @property
+    def task_fit(self) -> dict:
+        """The :class:`~lfd_ds.interaction.task_fit.TaskFitGate` arguments the file sets."""
+        names = (("fit_angle", "fit_angle"), ("fit_window", "window"), ("fit_evidence", "evidence"))
+        return {arg: getattr(self, key) for key, arg in names if getattr(self, key) is not None}
 
     @property
     def is_default(self) -> bool:

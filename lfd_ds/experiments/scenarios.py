@@ -61,6 +61,10 @@ one line naming the file, the key, what was expected and what was found)::
                                      # that explains the guidance at once ("explained", default) or
                                      # only at the let-go, offering 45 % of its field until then
                                      # ("let-go")
+    fit_angle = 20.0                 # the task-fit gate: a task explains a guidance when the motion
+    fit_window = 0.5                 # stays within fit_angle degrees of its field, averaged with
+    fit_evidence = 0.3               # this time constant (s), over at least this much pushing (s);
+                                     # default: the gate's own (these values)
 
     [sensor]                         # the wrist F/T reading the controller sees
     noise = 0.5                      # N RMS per axis (torque_noise: N m)

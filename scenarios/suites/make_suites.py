@@ -7,7 +7,8 @@ its start box, and (in most) a person guides it to reach-left at about 5.5 s.
 
 ``python scenarios/suites/make_suites.py --control commit=let-go --out DIR`` writes instead the
 default suite with that ``[control]`` key set in every file, into ``DIR`` (the README's "Committing
-at the let-go" campaign).
+at the let-go" campaign). ``--control`` may be given more than once; a number is written as a
+number (``--control fit_angle=25``). ``--only NAME,NAME`` writes only those scenarios.
 """
 
 from __future__ import annotations
@@ -417,34 +418,61 @@ def smoke_suite() -> list[tuple[str, str]]:
     return [s for s in default_suite() if s[0] in picks]
 
 
+def _toml_value(value: str) -> str:
+    """A number as it is, anything else as a TOML string."""
+    try:
+        float(value)
+    except ValueError:
+        return f'"{value}"'
+    return value
+
+
 def with_control(text: str, key: str, value: str) -> str:
-    """``text`` with ``[control] key = "value"`` set (in its ``[control]`` table, or a new one)."""
-    line = f'{key} = "{value}"'
+    """``text`` with ``[control] key = value`` set (in its ``[control]`` table, or a new one)."""
+    line = f"{key} = {_toml_value(value)}"
     lines = text.splitlines()
     if "[control]" in lines:
-        i = lines.index("[control]")
-        lines.insert(i + 1, line)
+        i = lines.index("[control]") + 1
+        while i < len(lines) and lines[i].strip() and not lines[i].startswith("["):
+            i += 1                      # after the table's last key: the keys keep their order
+        lines.insert(i, line)
         return "\n".join(lines) + "\n"
     return text.rstrip("\n") + f"\n\n[control]\n{line}\n"
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--control", metavar="KEY=VALUE",
-                        help="write the default suite with this [control] key set in every file")
+    parser.add_argument("--control", metavar="KEY=VALUE", action="append",
+                        help="write the default suite with this [control] key set in every file "
+                             "(repeatable)")
+    parser.add_argument("--only", metavar="NAMES",
+                        help="with --control: only these scenarios (comma-separated)")
     parser.add_argument("--out", help="folder for --control (required with it)")
     args = parser.parse_args()
     shipped = HERE.parent
+    if args.only and not args.control:
+        parser.error("--only: expected --control KEY=VALUE with it")
     if args.control:
-        key, sep, value = args.control.partition("=")
-        if not (sep and key and value and args.out):
-            parser.error("--control: expected KEY=VALUE and --out DIR")
+        pairs = [c.partition("=") for c in args.control]
+        if not args.out or not all(sep and key and value for key, sep, value in pairs):
+            parser.error(f"--control: expected KEY=VALUE and --out DIR, found {args.control} and "
+                         f"--out {args.out}")
+        scenarios = [*default_suite(), ("fig13", (shipped / "fig13.toml").read_text())]
+        if args.only:
+            names = [n.strip() for n in args.only.split(",") if n.strip()]
+            known = {n for n, _ in scenarios}
+            unknown = [n for n in names if n not in known]
+            if unknown:
+                parser.error(f"--only: expected names of the default suite's scenarios, found {unknown[0]!r}")
+            scenarios = [(n, t) for n, t in scenarios if n in names]
         target = Path(args.out)
         target.mkdir(parents=True, exist_ok=True)
-        scenarios = [*default_suite(), ("fig13", (shipped / "fig13.toml").read_text())]
         for name, text in scenarios:
-            (target / f"{name}.toml").write_text(with_control(text, key, value))
-        print(f"{target}: {len(scenarios)} scenario files with [control] {key} = {value!r}")
+            for key, _, value in pairs:
+                text = with_control(text, key, value)
+            (target / f"{name}.toml").write_text(text)
+        keys = ", ".join(f"{key} = {_toml_value(value)}" for key, _, value in pairs)
+        print(f"{target}: {len(scenarios)} scenario files with [control] {keys}")
         return
     for folder, scenarios, copies in (
         ("default", default_suite(), ("fig13",)),
