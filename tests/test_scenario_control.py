@@ -225,6 +225,9 @@ def test_the_task_fit_keys_reach_the_gate_and_a_suite_can_set_them(tmp_path):
     default = make_task(controller_config("proposed"), tasks, initial=sc.task)
     assert math.isclose(default.cos_fit, math.cos(math.radians(20.0)))
     assert (default.window, default.evidence) == (0.5, 0.3)
+    learned = make_task(controller_config("proposed-learned"), tasks, initial=sc.task)
+    assert math.isclose(learned.cos_fit, math.cos(math.radians(25.0)))      # LEARNED_TASK_FIT
+    assert (learned.window, learned.evidence) == (0.25, 0.2)
     assert "task_fit" not in controller_config("proposed").as_dict()          # earlier rows print as before
     assert apply_control(controller_config("paper"), sc.control).task_fit_params == {}   # no gate there
     with pytest.raises(ConfigError, match="task_fit_params"):

@@ -192,6 +192,14 @@ LEARNED_GATE = {"p_on": 0.7, "p_off": 0.3, "rise_time": 0.1, "fall_time": 0.1, "
                 "rearm_time": 0.6, "latch_time": 0.1, "close_time": 0.0}
 #: Continuous-time gain of the proposed controller's (matching-law) task adaptation (s/m^2).
 PROPOSED_GAIN = 100.0
+#: The task-fit gate of ``proposed-learned``: the gate's earlier values (25 degrees, a 0.25 s
+#: average, 0.2 s of evidence), not its defaults (20, 0.5, 0.3). With the defaults, on the tuning
+#: seeds 0-4, the learned gate dropped h while a person held back a robot that had committed to
+#: a task near their goal; the stiff robot dragged the hand 5 cm on, and when h rose again the
+#: person's push back toward the goal fitted retreat, which the slower (0.5 s) average of the
+#: opposing force did not reject before the let-go: the robot drove 208 mm off in 4 of 5 runs
+#: (README, "The task-fit gate's angle").
+LEARNED_TASK_FIT = {"fit_angle": 25.0, "window": 0.25, "evidence": 0.2}
 
 
 @dataclass(frozen=True)
@@ -366,7 +374,7 @@ def controller_config(name: str, adaptation_gain: float | None = None) -> Contro
         learned = name == "proposed-learned"
         if learned:
             common.update(detector_kind="learned", classifier=str(default_classifier_path()),
-                          gate=LEARNED_GATE)
+                          gate=LEARNED_GATE, task_fit_params=LEARNED_TASK_FIT)
         # the matching law's raw updates scale with the squared speed of the fields, which are slow
         # (0.05-0.1 m/s) near the starts of the learned tasks: a larger gain than the authors' law
         # needs lets a similar task win within 1-1.6 s of guidance (tuned on seeds 0-2)
