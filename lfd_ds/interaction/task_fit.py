@@ -19,12 +19,12 @@ adds the missing case:
 
   Why these values (chosen on seeds 0-4 of the people, switch and fig13 scenarios of the default
   suite; README, "The task-fit gate's angle"): at first they were 25 degrees, 0.25 s and 0.2 s.
-  Then a person who guided the tool to a point 10-15 cm beside a task's attractor moved, for the
-  last 0.3 s of the way, within 20-25 degrees of that task's field; the robot committed, pulled,
+  Then a person who guided the tool to a point 10-20 cm beside a task's attractor moved, over the
+  last part of the way, within 20-25 degrees of that task's field; the robot committed, pulled,
   and was held back (a wrong switch in 15 of 20 runs). A person who first heads off toward a decoy
-  fitted another task for 0.13-0.23 s. The stricter values cost recognition time: Fig. 13's
-  first recognition comes 0.3-0.5 s later, and a similar-task switch up to 0.1 s later
-  (under the 2 s target).
+  fitted another task for 0.15-0.17 s. The stricter values cost time and effort: Fig. 13's first
+  recognition comes 0.4-0.5 s later, a similar-task switch up to 0.1 s later (under the 2 s
+  target), and the person's impulse grows by 26-36 %.
 * **Proactive follower** (the paper's role) only while the winner explains the guidance.
   **Passive follower** otherwise, once the guidance is detected (``h >= h_passive``, 0.5): the task
   velocity is zero and the robot follows the admittance alone. Below ``h_passive`` the robot keeps
