@@ -50,6 +50,7 @@ def _scenario(**kw) -> Scenario:
         ({"control": {"fit_angle": 90}}, "key 'fit_angle': expected an angle in (0, 90) degrees, found 90"),
         ({"control": {"fit_window": -0.1}}, "key 'fit_window': expected a number >= 0, found -0.1"),
         ({"control": {"fit_evidence": "long"}}, "key 'fit_evidence': expected a number >= 0, found 'long'"),
+        ({"control": {"fit_oppose_window": -1}}, "key 'fit_oppose_window': expected a number >= 0, found -1"),
     ],
 )
 def test_bad_values_give_one_line_naming_key_expected_and_found(kw, needle):
@@ -225,6 +226,10 @@ def test_the_task_fit_keys_reach_the_gate_and_a_suite_can_set_them(tmp_path):
     default = make_task(controller_config("proposed"), tasks, initial=sc.task)
     assert math.isclose(default.cos_fit, math.cos(math.radians(20.0)))
     assert (default.window, default.evidence) == (0.5, 0.3)
+    ow = apply_control(controller_config("proposed-learned"),
+                       ControlSpec.from_dict({"fit_angle": 20.0, "fit_oppose_window": 0.25}))
+    assert ow.task_fit_params == {"fit_angle": 20.0, "window": 0.25, "evidence": 0.2, "oppose_window": 0.25}
+    assert make_task(ow, tasks, initial=sc.task).oppose_window == 0.25
     learned = make_task(controller_config("proposed-learned"), tasks, initial=sc.task)
     assert math.isclose(learned.cos_fit, math.cos(math.radians(25.0)))      # LEARNED_TASK_FIT
     assert (learned.window, learned.evidence) == (0.25, 0.2)

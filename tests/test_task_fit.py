@@ -171,3 +171,20 @@ def test_a_brief_fit_is_not_evidence():
     g = _gate(evidence=0.2)
     _drive(g, [0.0, 0.15], [0.0, 5.0], 0.9, 0.4)
     assert g.explained and g.active_task == "b"
+
+
+def test_a_shorter_opposition_average_notices_a_hold_back_sooner():
+    def ticks_to_reject(**kwargs):
+        g = _gate(**kwargs)
+        _, x = _drive(g, [0.0, 0.15], [0.0, 5.0], 0.9, 1.5)          # b explains the guidance
+        assert g.explained
+        for k in range(1, 200):                                       # then the hand holds b back
+            g.step(x, np.array([0.0, 0.1]), DT, h=0.9, force=np.array([0.0, -6.0]))
+            if not g.explained:
+                return k
+        return None
+    same, short = ticks_to_reject(), ticks_to_reject(oppose_window=0.1)
+    assert same is not None and short is not None and short < same
+    assert ticks_to_reject(oppose_window=0.5) == same                 # the default: the angle's window
+    with pytest.raises(ConfigError, match="oppose_window"):
+        _gate(oppose_window=-1.0)

@@ -426,6 +426,9 @@ class ControlSpec:
         (degrees, in (0, 90)), the time constant of its average (s, >= 0) and the least evidence
         (s, >= 0) (:class:`~lfd_ds.interaction.task_fit.TaskFitGate` ``fit_angle``, ``window``,
         ``evidence``); None: the gate's own (20, 0.5, 0.3).
+    fit_oppose_window : float or None
+        The time constant of the gate's average of the opposing force (s, >= 0; ``oppose_window``);
+        None: the gate's own (``fit_window``).
     """
 
     ds: str = "adaptive"
@@ -435,9 +438,10 @@ class ControlSpec:
     fit_angle: float | None = None
     fit_window: float | None = None
     fit_evidence: float | None = None
+    fit_oppose_window: float | None = None
 
     #: keys left out of :meth:`Scenario.as_dict` at their default (None)
-    OPTIONAL = ("commit", "fit_angle", "fit_window", "fit_evidence")
+    OPTIONAL = ("commit", "fit_angle", "fit_window", "fit_evidence", "fit_oppose_window")
 
     @classmethod
     def from_dict(cls, data, where: str = "control") -> ControlSpec:
@@ -456,14 +460,15 @@ class ControlSpec:
             if angle >= 90.0:
                 raise w.fail("fit_angle", "an angle in (0, 90) degrees", self.fit_angle)
             object.__setattr__(self, "fit_angle", angle)
-        for key in ("fit_window", "fit_evidence"):
+        for key in ("fit_window", "fit_evidence", "fit_oppose_window"):
             if getattr(self, key) is not None:
                 object.__setattr__(self, key, w.number(key, getattr(self, key), low=0.0))
 
     @property
     def task_fit(self) -> dict:
         """The :class:`~lfd_ds.interaction.task_fit.TaskFitGate` arguments the file sets."""
-        names = (("fit_angle", "fit_angle"), ("fit_window", "window"), ("fit_evidence", "evidence"))
+        names = (("fit_angle", "fit_angle"), ("fit_window", "window"), ("fit_evidence", "evidence"),
+                 ("fit_oppose_window", "oppose_window"))
         return {arg: getattr(self, key) for key, arg in names if getattr(self, key) is not None}
 
     @property

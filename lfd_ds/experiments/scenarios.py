@@ -65,6 +65,7 @@ one line naming the file, the key, what was expected and what was found)::
     fit_window = 0.5                 # stays within fit_angle degrees of its field, averaged with
     fit_evidence = 0.3               # this time constant (s), over at least this much pushing (s);
                                      # default: the gate's own (these values)
+    fit_oppose_window = 0.5          # ... and the opposing force's average (s; default fit_window)
 
     [sensor]                         # the wrist F/T reading the controller sees
     noise = 0.5                      # N RMS per axis (torque_noise: N m)

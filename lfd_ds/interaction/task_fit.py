@@ -101,6 +101,9 @@ class TaskFitGate:
         Largest average force (N) the person may apply against the winner's field.
     window : float
         Time constant of the averages (s).
+    oppose_window : float or None
+        Time constant of the average of the opposing force (s); None: ``window``. A shorter one
+        notices a person holding the robot back sooner than the angle average forgets a path.
     evidence : float
         Least time of pushing samples before a task can explain the guidance (s).
     min_force : float
@@ -139,6 +142,7 @@ class TaskFitGate:
         release_time: float = 0.2,
         release_window: float = 0.1,
         commit_oppose: float = 0.5,
+        oppose_window: float | None = None,
     ):
         if not isinstance(adaptation, TaskAdaptation):
             raise ConfigError(f"adaptation: expected a TaskAdaptation, found {type(adaptation).__name__}")
@@ -157,6 +161,7 @@ class TaskFitGate:
             ("release_time", release_time),
             ("release_window", release_window),
             ("commit_oppose", commit_oppose),
+            ("oppose_window", window if oppose_window is None else oppose_window),
         ):
             if not (math.isfinite(v) and v >= 0):
                 raise ConfigError(f"{name}: expected a number >= 0, found {v!r}")
@@ -175,6 +180,9 @@ class TaskFitGate:
         self.cos_fit = math.cos(math.radians(fit_angle))
         self.oppose_force = float(oppose_force)
         self.window = float(window)
+        self.oppose_window = float(window if oppose_window is None else oppose_window)
+        self._oalpha_dt = math.nan
+        self._oalpha_val = 1.0
         self.evidence = float(evidence)
         self.min_force = float(min_force)
         self.min_speed = float(min_speed)
@@ -382,6 +390,12 @@ class TaskFitGate:
         else:
             a = self._alpha(dt)
             self._cos += a * (cos - self._cos)
+            if self.oppose_window != self.window:
+                if dt != self._oalpha_dt:
+                    self._oalpha_dt = dt
+                    self._oalpha_val = (-math.expm1(-dt / self.oppose_window) if self.oppose_window > 0
+                                        else 1.0)
+                a = self._oalpha_val
             self._oppose += a * (oppose - self._oppose)
         self._seen += dt
 
