@@ -237,7 +237,8 @@ class ControllerConfig:
         (:mod:`lfd_ds.interaction.task_fit`).
     task_fit_params : dict
         Arguments of the task-fit gate other than its defaults (``fit_angle``, ``window``,
-        ``evidence``; a scenario's ``[control] fit_angle``, ``fit_window``, ``fit_evidence``).
+        ``evidence``, ``oppose_window``; a scenario's ``[control] fit_angle``, ``fit_window``,
+        ``fit_evidence``, ``fit_oppose_window``), for example :data:`LEARNED_TASK_FIT`.
     limits : CommandLimits or None
         Speed and acceleration limits on every command (the workspace box comes from the tasks).
     """
@@ -454,8 +455,9 @@ def apply_control(config: ControllerConfig, control) -> ControllerConfig:
     ``ds`` applies to every controller; ``composition`` to the detector controllers (the fixed
     baselines have no h to scale with); ``wrench = "full"`` to the detector controllers (tank or
     learned gate): the fixed baselines run such a scenario on the force, holding the orientation;
-    ``commit`` and the gate's ``fit_angle``, ``fit_window`` and ``fit_evidence`` to the
-    controllers with the task-fit gate, when they run the task adaptation.
+    ``commit`` and the gate's ``fit_angle``, ``fit_window``, ``fit_evidence`` and
+    ``fit_oppose_window`` to the controllers with the task-fit gate, when they run the task
+    adaptation (the file's values over the controller's own ``task_fit_params``).
     Nothing set: ``config`` itself.
     """
     changes = {}
