@@ -181,13 +181,11 @@ class TaskFitGate:
         self.oppose_force = float(oppose_force)
         self.window = float(window)
         self.oppose_window = float(window if oppose_window is None else oppose_window)
-        self._oalpha_dt = math.nan
-        self._oalpha_val = 1.0
         self.evidence = float(evidence)
         self.min_force = float(min_force)
         self.min_speed = float(min_speed)
         self._alpha_dt = math.nan
-        self._alpha_val = 1.0
+        self._alpha_val = self._oalpha_val = 1.0
         self.reset()
 
     # -- state ---------------------------------------------------------------------------------
@@ -388,22 +386,19 @@ class TaskFitGate:
         if self._seen == 0.0:
             self._cos, self._oppose = cos, oppose
         else:
-            a = self._alpha(dt)
+            a, ao = self._alphas(dt)
             self._cos += a * (cos - self._cos)
-            if self.oppose_window != self.window:
-                if dt != self._oalpha_dt:
-                    self._oalpha_dt = dt
-                    self._oalpha_val = (-math.expm1(-dt / self.oppose_window) if self.oppose_window > 0
-                                        else 1.0)
-                a = self._oalpha_val
-            self._oppose += a * (oppose - self._oppose)
+            self._oppose += ao * (oppose - self._oppose)
         self._seen += dt
 
-    def _alpha(self, dt: float) -> float:
+    def _alphas(self, dt: float) -> tuple[float, float]:
+        """The averages' smoothing factors for a step ``dt``: the angle's, the opposing force's."""
         if dt != self._alpha_dt:
             self._alpha_dt = dt
             self._alpha_val = -math.expm1(-dt / self.window) if self.window > 0 else 1.0
-        return self._alpha_val
+            ow = self.oppose_window
+            self._oalpha_val = -math.expm1(-dt / ow) if ow > 0 else 1.0
+        return self._alpha_val, self._oalpha_val
 
     @property
     def desired_velocity(self) -> np.ndarray:
