@@ -150,6 +150,8 @@ def run_row(spec: RunSpec, models_dir: str) -> dict:
         row["parameters"] = config.as_dict()
         trial = draw_trial(sc, spec.seed, tasks)
         res = run_trial(trial, models, tasks, config, seed=spec.seed)
+        # what the run used: the controller adjusted by the scenario's [control] table
+        row["parameters"] = res.config.as_dict()
         m = res.metrics
         doc = m.to_dict()
         for g in doc["guidance_phases"]:

@@ -120,6 +120,7 @@ from lfd_ds.interaction.impedance import FixedImpedance, FixedImpedanceControlle
 from lfd_ds.interaction.learned_detector import LearnedDetector
 from lfd_ds.interaction.learned_wrench import LearnedWrenchDetector
 from lfd_ds.interaction.limits import CommandLimits
+from lfd_ds.interaction.probe_gate import PROBE_GATE, ProbeGate
 from lfd_ds.interaction.task_fit import TaskFitGate
 from lfd_ds.interaction.wrench_controller import WrenchComplianceController
 from lfd_ds.interaction.wrench_detector import WrenchDetector
@@ -235,6 +236,10 @@ class ControllerConfig:
         When the task-fit gate commits to a task that explains the guidance: at once (default), or
         only at the let-go, offering :data:`LET_GO_ASSIST` of its field until then
         (:mod:`lfd_ds.interaction.task_fit`).
+    probe : bool
+        Probe every contact and follow it only when the force answers the motion
+        (:class:`~lfd_ds.interaction.probe_gate.ProbeGate` with :data:`PROBE_GATE`; the force
+        controllers, ``wrench = "force"``). Off by default: a probe is a small motion no one asked for.
     task_fit_params : dict
         Arguments of the task-fit gate other than its defaults (``fit_angle``, ``window``,
         ``evidence``, ``oppose_window``; a scenario's ``[control] fit_angle``, ``fit_window``,
@@ -266,6 +271,7 @@ class ControllerConfig:
     rotation: Mapping = field(default_factory=dict)
     commit: str = "explained"
     task_fit_params: Mapping = field(default_factory=dict)
+    probe: bool = False
 
     def __post_init__(self):
         if self.kind not in KINDS:
@@ -273,6 +279,9 @@ class ControllerConfig:
         if self.adaptation_law not in LAWS:
             raise ConfigError(f"ControllerConfig.adaptation_law: expected one of {LAWS}, found "
                               f"{self.adaptation_law!r}")
+        if self.probe and (self.kind != "detector" or self.wrench != "force"):
+            raise ConfigError(f"ControllerConfig.probe: expected a detector controller on the force "
+                              f"(wrench 'force'), found kind {self.kind!r}, wrench {self.wrench!r}")
         if self.commit not in COMMITS:
             raise ConfigError(f"ControllerConfig.commit: expected one of {COMMITS}, found {self.commit!r}")
         if self.ds not in DS_MODES:
@@ -348,6 +357,8 @@ class ControllerConfig:
             out["commit"] = self.commit
         if self.task_fit_params:             # only when set: earlier files print as before
             out["task_fit"] = dict(self.task_fit_params)
+        if self.probe:                       # only when set: earlier files print as before
+            out["probe"] = dict(PROBE_GATE)
         if self.ds != "adaptive":            # only when set: earlier files print as before
             out["ds"] = self.ds
         if self.wrench == "full":
@@ -440,12 +451,15 @@ def cached_classifier(path: str | os.PathLike) -> GuidanceClassifier:
 
 
 def make_detector(config: ControllerConfig, dt: float):
-    """The guidance detector of a configuration: the tank, or the tank under the learned gate."""
+    """The guidance detector of a configuration: the tank, or the tank under the learned gate;
+    behind the probing gate when ``config.probe``."""
     tank = GuidanceDetector(dt=dt, dim=3, **config.detector)
     if config.detector_kind == "tank":
-        return tank
-    clf = cached_classifier(config.classifier or default_classifier_path())
-    return LearnedDetector(tank, clf, **config.gate)
+        det = tank
+    else:
+        clf = cached_classifier(config.classifier or default_classifier_path())
+        det = LearnedDetector(tank, clf, **config.gate)
+    return ProbeGate(det) if config.probe else det
 
 
 def apply_control(config: ControllerConfig, control) -> ControllerConfig:
@@ -457,7 +471,8 @@ def apply_control(config: ControllerConfig, control) -> ControllerConfig:
     learned gate): the fixed baselines run such a scenario on the force, holding the orientation;
     ``commit`` and the gate's ``fit_angle``, ``fit_window``, ``fit_evidence`` and
     ``fit_oppose_window`` to the controllers with the task-fit gate, when they run the task
-    adaptation (the file's values over the controller's own ``task_fit_params``).
+    adaptation (the file's values over the controller's own ``task_fit_params``); ``probe`` to
+    the detector controllers on force scenarios (``wrench = "force"``).
     Nothing set: ``config`` itself.
     """
     changes = {}
@@ -473,6 +488,11 @@ def apply_control(config: ControllerConfig, control) -> ControllerConfig:
         changes["commit"] = control.commit
         if control.commit == "let-go":
             changes["description"] = f"{config.description}; commits to a task at the let-go"
+    if (control.probe is not None and config.kind == "detector" and control.wrench == "force"
+            and control.probe != config.probe):
+        changes["probe"] = control.probe
+        changes["description"] = (f"{changes.get('description', config.description)}; "
+                                  + ("probes every contact" if control.probe else "no probe"))
     fit = control.task_fit
     if fit and config.task_fit and control.ds == "adaptive" and {**config.task_fit_params, **fit} != dict(
             config.task_fit_params):

@@ -429,6 +429,10 @@ class ControlSpec:
     fit_oppose_window : float or None
         The time constant of the gate's average of the opposing force (s, >= 0; ``oppose_window``);
         None: the gate's own (``fit_window``).
+    probe : bool or None
+        Whether the detector controllers probe every contact and follow it only when the force
+        answers (:class:`~lfd_ds.interaction.probe_gate.ProbeGate`); None: the controller's own
+        (off). Force scenarios only: with ``wrench = "full"`` it is ignored.
     """
 
     ds: str = "adaptive"
@@ -439,9 +443,10 @@ class ControlSpec:
     fit_window: float | None = None
     fit_evidence: float | None = None
     fit_oppose_window: float | None = None
+    probe: bool | None = None
 
     #: keys left out of :meth:`Scenario.as_dict` at their default (None)
-    OPTIONAL = ("commit", "fit_angle", "fit_window", "fit_evidence", "fit_oppose_window")
+    OPTIONAL = ("commit", "fit_angle", "fit_window", "fit_evidence", "fit_oppose_window", "probe")
 
     @classmethod
     def from_dict(cls, data, where: str = "control") -> ControlSpec:
@@ -463,6 +468,8 @@ class ControlSpec:
         for key in ("fit_window", "fit_evidence", "fit_oppose_window"):
             if getattr(self, key) is not None:
                 object.__setattr__(self, key, w.number(key, getattr(self, key), low=0.0))
+        if self.probe is not None and not isinstance(self.probe, bool):
+            raise w.fail("probe", "true or false", self.probe)
 
     @property
     def task_fit(self) -> dict:

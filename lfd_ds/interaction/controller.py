@@ -150,6 +150,7 @@ class MotionComplianceController:
         self._fast_task = None if self._adaptive else getattr(task, "at_point", None)
         self._det_fast = getattr(detector, "_step_list", None)
         self._det_motion = bool(getattr(detector, "uses_motion", False))
+        self._probe = detector if getattr(detector, "probes", False) else None
         self._adm_fast = admittance._step_list
         self._filter = wrench_filter
         self._bias = bias
@@ -252,6 +253,9 @@ class MotionComplianceController:
             xd = [g * xt[i] + xa[i] for i in range(d)]
         else:
             xd = [xt[i] + xa[i] for i in range(d)]
+        if self._probe is not None:  # a probing detector's bounded test motion (probe_gate)
+            p = self._probe.probe_velocity
+            xd = [xd[i] + p[i] for i in range(d)]
         if not _finite(xd):  # only reachable by overflow of huge finite parts without max_speed
             self._output_faults += 1
             xd = [0.0] * d

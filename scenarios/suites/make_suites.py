@@ -7,8 +7,9 @@ its start box, and (in most) a person guides it to reach-left at about 5.5 s.
 
 ``python scenarios/suites/make_suites.py --control commit=let-go --out DIR`` writes instead the
 default suite with that ``[control]`` key set in every file, into ``DIR`` (the README's "Committing
-at the let-go" campaign). ``--control`` may be given more than once; a number is written as a
-number (``--control fit_angle=25``). ``--only NAME,NAME`` writes only those scenarios.
+at the let-go" campaign). ``--control`` may be given more than once; a number, true or false is
+written as such (``--control fit_angle=25``, ``--control probe=true``). ``--only NAME,NAME``
+writes only those scenarios.
 """
 
 from __future__ import annotations
@@ -419,7 +420,9 @@ def smoke_suite() -> list[tuple[str, str]]:
 
 
 def _toml_value(value: str) -> str:
-    """A number as it is, anything else as a TOML string."""
+    """A number or a boolean (true, false) as it is, anything else as a TOML string."""
+    if value in ("true", "false"):
+        return value
     try:
         float(value)
     except ValueError:

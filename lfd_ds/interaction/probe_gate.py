@@ -1,0 +1,334 @@
+"""A probing gate on a guidance detector: ask the force whether it answers before following it.
+
+For its first second a slow wobble (a cable pulling at 0.2-0.5 Hz) and a weak person look alike to
+a detector that only listens to the wrench (README, "Learned guidance detection"). A hand is a
+feedback controller, a cable is not: if the robot moves a little, a hand's force answers the
+motion and a cable's does not (the open-loop study of :mod:`lfd_ds.experiments.probing`: every
+hand answered with 14-60 N s/m, every wobble, shove and offset with at most 6.2).
+
+:class:`ProbeGate` wraps a detector (the tank, or the tank under the learned gate) and does this in
+the closed loop:
+
+1. **Onset.** When the force the detector sees (low-passed over ``smoothing`` s) exceeds
+   ``onset_force`` and no probe has judged this contact yet, a probe starts along the axis
+   orthogonal to the force (horizontal when the force is not vertical): a small sinusoidal
+   velocity ``amplitude sin(2 pi frequency tau)``, added to the command by the controller
+   (:attr:`probe_velocity`). Its displacement is ``amplitude / (2 pi frequency)`` (1.6 mm by
+   default).
+2. **Lock-in.** Over ``window`` s the gate regresses the force along the axis and the robot's
+   *measured* velocity along it on the probe's sine and cosine, an offset, a linear trend and the
+   force along the push (what a slightly tilted axis lets in). The two phasors give the answer
+   ``b = -Re(F / V)`` (N s/m): the damping with which the force source resists the motion at the
+   probe's frequency. The robot's tracking lag turns the phasors alike, so it drops out; a force
+   that ignores the motion has no component at the probe's frequency (answer near 0), and a
+   spring-like pull answers in quadrature, which the real part discards.
+3. **Verdict.** ``b >= threshold``: a hand; the gate opens and stays open for this contact.
+   Otherwise (or when the robot could not move: no velocity at the probe's frequency) the contact
+   is rejected: the gate stays closed and the probe is repeated after ``retry`` s while the force
+   lasts (a hand that was misjudged gets another chance). A contact ends when the force has been
+   below ``off_force`` for ``rearm`` s; the next onset probes again.
+
+The gate ``g`` (target 1 when idle or confirmed, 0 while probing (``hold=True``) or rejected)
+follows its target through a first-order lag with time constant ``gate_time``, and the detector's
+ratio becomes ``h_eff = h * g``.
+
+Why stability and passivity still hold (Appendix A.2-A.3 of the paper): ``0 <= g <= 1``, so
+``0 <= h_eff <= h <= 1`` at every tick; the tank (eqs. 4-8) and the admittance law (eq. 3) are
+untouched, and only the signal playing h is smaller. With the additive composition the storage
+function's derivative (eq. 40) has no ``dh/dt`` term, so any such signal keeps the paper's
+condition. The probe itself is a bounded velocity (``amplitude``) added to the command for at
+most ``window`` s per onset, zero mean over whole periods; like the task velocity it is an
+exogenous, bounded input, not a feedback of the force, and the command limits apply to it.
+
+The price: the probe is motion that neither the task nor a person asked for. It runs only while
+a force above ``onset_force`` acts on the tool after the spike filter and the bias estimate, at
+most 1.6 mm, once per ``retry`` s; with ``hold`` a person waits for the verdict (``window`` s after
+the onset) before the robot yields.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from lfd_ds.errors import ConfigError
+
+__all__ = ["ProbeGate", "probe_axis", "lock_in_answer", "PROBE_GATE"]
+
+#: Default probe: velocity amplitude (m/s), frequency (Hz), window (s); onset and release forces
+#: (N), the answer threshold (N s/m), the re-arming and retry times (s), the gate's time constant.
+PROBE_GATE = {"amplitude": 0.03, "frequency": 3.0, "window": 0.5, "onset_force": 1.5, "off_force": 0.75,
+              "threshold": 10.0, "rearm": 0.6, "retry": 1.5, "gate_time": 0.02, "smoothing": 0.05,
+              "rearm_h": 0.1, "early_factor": 2.5}
+
+_IDLE, _PROBING, _ACCEPTED, _REJECTED = "idle", "probing", "accepted", "rejected"
+_N = 5  # regressors: sin, cos, 1, tau, force along the push
+
+
+def probe_axis(push: list[float]) -> list[float]:
+    """A unit axis orthogonal to ``push`` (3-D): horizontal unless the push is near vertical."""
+    n = math.sqrt(sum(a * a for a in push))
+    u = [a / n for a in push]
+    ref = [0.0, 0.0, 1.0] if abs(u[2]) < 0.9 else [1.0, 0.0, 0.0]
+    a = [u[1] * ref[2] - u[2] * ref[1], u[2] * ref[0] - u[0] * ref[2], u[0] * ref[1] - u[1] * ref[0]]
+    m = math.sqrt(sum(c * c for c in a))
+    return [c / m for c in a]
+
+
+def lock_in_answer(R: np.ndarray, bf: np.ndarray, bv: np.ndarray, min_speed: float) -> float | None:
+    """``-Re(F / V)`` (N s/m) from the normal equations ``R`` (5x5) and the right-hand sides of the
+    force ``bf`` and the velocity ``bv`` along the axis; None when the velocity's phasor is below
+    ``min_speed`` (m/s: the robot did not move at the probe's frequency) or the system is singular."""
+    try:
+        cf = np.linalg.solve(R, bf)
+        cv = np.linalg.solve(R, bv)
+    except np.linalg.LinAlgError:
+        return None
+    vv = float(cv[0] * cv[0] + cv[1] * cv[1])
+    if not (math.isfinite(vv) and vv >= min_speed * min_speed):
+        return None
+    b = -float(cf[0] * cv[0] + cf[1] * cv[1]) / vv
+    return b if math.isfinite(b) else None
+
+
+class ProbeGate:
+    """``h_eff = h * g``: a detector whose contacts are let through only when the force answers a probe.
+
+    Parameters
+    ----------
+    detector : GuidanceDetector or LearnedDetector
+        The inner detector (3-D); its h is gated.
+    amplitude, frequency, window : float
+        The probe's velocity amplitude (m/s), frequency (Hz) and length (s).
+    onset_force, off_force : float
+        A contact starts when the smoothed force exceeds ``onset_force`` (N) and ends when it has
+        stayed below ``off_force`` (N) for ``rearm`` s.
+    threshold : float
+        The smallest answer (N s/m) counted as a hand.
+    rearm, retry : float
+        Quiet time that ends a contact (s); time after a rejection before the next probe (s).
+    gate_time : float
+        Time constant of the gate (s).
+    smoothing : float
+        Time constant of the force's low-pass filter (s).
+    hold : bool, default True
+        Keep the gate closed while probing (False: the inner detector decides until the verdict).
+    """
+
+    uses_motion = True
+    probes = True
+
+    def __init__(self, detector, *, amplitude: float = PROBE_GATE["amplitude"],
+                 frequency: float = PROBE_GATE["frequency"], window: float = PROBE_GATE["window"],
+                 onset_force: float = PROBE_GATE["onset_force"], off_force: float = PROBE_GATE["off_force"],
+                 threshold: float = PROBE_GATE["threshold"], rearm: float = PROBE_GATE["rearm"],
+                 retry: float = PROBE_GATE["retry"], gate_time: float = PROBE_GATE["gate_time"],
+                 smoothing: float = PROBE_GATE["smoothing"], rearm_h: float = PROBE_GATE["rearm_h"],
+                 early_factor: float = PROBE_GATE["early_factor"], hold: bool = True):
+        if int(detector.dim) != 3:
+            raise ConfigError(f"ProbeGate: expected a 3-D detector, found dimension {detector.dim}")
+        for name, v in (("amplitude", amplitude), ("frequency", frequency), ("window", window),
+                        ("onset_force", onset_force), ("off_force", off_force), ("threshold", threshold),
+                        ("gate_time", gate_time), ("smoothing", smoothing)):
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise ConfigError(f"ProbeGate: {name}: expected a positive number, found {v!r}")
+        for name, v in (("rearm", rearm), ("retry", retry)):
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
+                raise ConfigError(f"ProbeGate: {name}: expected a time >= 0 (s), found {v!r}")
+        if off_force >= onset_force:
+            raise ConfigError(f"ProbeGate: off_force: expected below onset_force {onset_force!r} N, "
+                              f"found {off_force!r}")
+        dt = float(detector.dt)
+        if frequency * dt >= 0.25:
+            raise ConfigError(f"ProbeGate: frequency: expected below a quarter of the control rate "
+                              f"{0.25 / dt:g} Hz, found {frequency!r}")
+        if window * frequency < 1.0:
+            raise ConfigError(f"ProbeGate: window: expected at least one probe period "
+                              f"({1.0 / frequency:g} s), found {window!r}")
+        self.detector = detector
+        self.amplitude, self.frequency, self.window = float(amplitude), float(frequency), float(window)
+        self.onset_force, self.off_force = float(onset_force), float(off_force)
+        self.threshold, self.rearm, self.retry = float(threshold), float(rearm), float(retry)
+        self.gate_time, self.smoothing, self.hold = float(gate_time), float(smoothing), bool(hold)
+        if not (isinstance(rearm_h, (int, float)) and 0.0 <= rearm_h < 1.0):
+            raise ConfigError(f"ProbeGate: rearm_h: expected a ratio in [0, 1), found {rearm_h!r}")
+        self.rearm_h = float(rearm_h)
+        if not (isinstance(early_factor, (int, float)) and early_factor >= 1.0):
+            raise ConfigError(f"ProbeGate: early_factor: expected a number >= 1 (inf: never early), "
+                              f"found {early_factor!r}")
+        self.early_factor = float(early_factor)
+        self._a_lp = -math.expm1(-dt / self.smoothing)
+        self._a_g = -math.expm1(-dt / self.gate_time)
+        self._omega = 2.0 * math.pi * self.frequency
+        self._n_window = int(round(self.window / dt))
+        self._n_period = max(1, int(round(1.0 / (self.frequency * dt))))
+        #: the answer (N s/m) that could not move the robot: a tenth of the amplitude at the probe's frequency
+        self._min_speed = 0.1 * self.amplitude / math.sqrt(2.0)
+        self.reset()
+
+    # -- the detector interface ----------------------------------------------------------------
+    @property
+    def dim(self) -> int:
+        return 3
+
+    @property
+    def dt(self) -> float:
+        return self.detector.dt
+
+    def reset(self) -> None:
+        self.detector.reset()
+        self.state = _IDLE
+        self.g = 1.0
+        self._h = 0.0
+        self._f_lp = [0.0, 0.0, 0.0]
+        self._quiet = 0.0
+        self._since = 0.0  # s in the current state
+        self._k = 0  # ticks of the current probe
+        self._axis = [0.0, 0.0, 0.0]
+        self._push = [0.0, 0.0, 0.0]
+        self._probe = [0.0, 0.0, 0.0]
+        self._v = [0.0, 0.0, 0.0]
+        self._R = [[0.0] * _N for _ in range(_N)]
+        self._bf = [0.0] * _N
+        self._bv = [0.0] * _N
+        #: the verdicts so far: (time of the verdict in s since reset, answer in N s/m or None)
+        self.answers: list[tuple[float, float | None]] = []
+        self._t = 0.0
+
+    def set_motion(self, velocity) -> None:
+        """The robot's measured velocity (m/s) of this tick, for the lock-in and the inner detector."""
+        self._v = velocity
+        if getattr(self.detector, "uses_motion", False):
+            self.detector.set_motion(velocity)
+
+    @property
+    def probe_velocity(self) -> list[float]:
+        """The probe's velocity for this tick's command (m/s; zero unless probing)."""
+        return self._probe
+
+    def _start_probe(self) -> None:
+        n = math.sqrt(sum(a * a for a in self._f_lp))
+        self._push = [a / n for a in self._f_lp]
+        self._axis = probe_axis(self._f_lp)
+        self._R = [[0.0] * _N for _ in range(_N)]
+        self._bf = [0.0] * _N
+        self._bv = [0.0] * _N
+        self._k = 0
+        self.state, self._since = _PROBING, 0.0
+
+    def _accumulate(self, f: list[float]) -> None:
+        ax, pu, v = self._axis, self._push, self._v
+        dt = self.detector.dt
+        tau = self._k * dt
+        ph = self._omega * tau
+        r = (math.sin(ph), math.cos(ph), 1.0, tau, f[0] * pu[0] + f[1] * pu[1] + f[2] * pu[2])
+        fa = f[0] * ax[0] + f[1] * ax[1] + f[2] * ax[2]
+        va = v[0] * ax[0] + v[1] * ax[1] + v[2] * ax[2]
+        R, bf, bv = self._R, self._bf, self._bv
+        for i in range(_N):
+            ri = r[i]
+            row = R[i]
+            for j in range(i, _N):
+                row[j] += ri * r[j]
+            bf[i] += ri * fa
+            bv[i] += ri * va
+
+    def _verdict(self) -> float | None:
+        R = np.array(self._R)
+        R = np.triu(R) + np.triu(R, 1).T
+        return lock_in_answer(R, np.array(self._bf), np.array(self._bv), self._min_speed)
+
+    def _step_list(self, force: list[float]) -> float:
+        det = self.detector
+        h = det._step_list(force)
+        f = det._f
+        dt = det.dt
+        self._t += dt
+        a = self._a_lp
+        lp = self._f_lp
+        lp = [lp[i] + a * (f[i] - lp[i]) for i in range(3)]
+        self._f_lp = lp
+        mag = math.sqrt(lp[0] * lp[0] + lp[1] * lp[1] + lp[2] * lp[2])
+        self._quiet = self._quiet + dt if mag < self.off_force else 0.0
+        self._since += dt
+        state = self.state
+        if state != _IDLE and self._quiet >= self.rearm and (state != _REJECTED or h <= self.rearm_h):
+            # the contact is over; a rejected one only once the inner detector has let go of what it
+            # put in (a tank's h outlasts the force: reopening on it would follow nobody)
+            state = self.state = _IDLE
+        if state == _IDLE and mag > self.onset_force:
+            self._start_probe()
+        elif state == _REJECTED and self._since >= self.retry and mag > self.onset_force:
+            self._start_probe()
+        if self.state == _PROBING:
+            early = None
+            if self._k >= self._n_period and self._k % self._n_period == 0 and self._k < self._n_window:
+                early = self._verdict()  # a clear answer after whole periods ends the probe early
+                if early is None or early < self.early_factor * self.threshold:
+                    early = None
+            if self._k < self._n_window and early is None:
+                self._accumulate(f)
+                self._k += 1
+                s = self.amplitude * math.sin(self._omega * self._k * dt)
+                ax = self._axis
+                self._probe = [s * ax[0], s * ax[1], s * ax[2]]
+            else:
+                b = self._verdict() if early is None else early
+                self.answers.append((round(self._t, 6), b))
+                self.state = _ACCEPTED if (b is not None and b >= self.threshold) else _REJECTED
+                self._since = 0.0
+                self._probe = [0.0, 0.0, 0.0]
+        state = self.state
+        target = 0.0 if state == _REJECTED or (state == _PROBING and self.hold) else 1.0
+        g = self.g + self._a_g * (target - self.g)
+        self.g = 0.0 if g < 0.0 else (1.0 if g > 1.0 else g)
+        self._h = h * self.g
+        return self._h
+
+    def step(self, force) -> float:
+        """One sample: the gated ratio ``h_eff``."""
+        f = [float(a) for a in np.asarray(force, dtype=float).reshape(-1)]
+        return self._step_list(f)
+
+    @property
+    def probing(self) -> bool:
+        return self.state == _PROBING
+
+    @property
+    def h(self) -> float:
+        """``h_eff = h * g``."""
+        return self._h
+
+    @property
+    def tank_h(self) -> float:
+        """The inner detector's h."""
+        return self.detector.h
+
+    @property
+    def energy(self) -> float:
+        return self.detector.energy
+
+    @property
+    def input_power(self) -> float:
+        return self.detector.input_power
+
+    @property
+    def _f(self) -> list[float]:
+        return self.detector._f
+
+    @property
+    def force(self) -> np.ndarray:
+        return self.detector.force
+
+    @property
+    def human_force(self) -> np.ndarray:
+        return self._h * np.asarray(self.detector.force)
+
+    @property
+    def faults(self) -> int:
+        return self.detector.faults
+
+    def __repr__(self) -> str:
+        return (f"ProbeGate({self.detector!r}, amplitude={self.amplitude}, frequency={self.frequency}, "
+                f"window={self.window}, threshold={self.threshold})")

@@ -1,0 +1,159 @@
+"""The probing gate: a contact is followed only when its force answers a small motion; h_eff stays in
+[0, h]; a force that ignores the motion (a cable, a shove, an offset) is rejected, a hand is not;
+a rejected contact does not reopen on what the tank kept of it; the scenario key reaches it."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from lfd_ds import ConfigError
+from lfd_ds.experiments.controllers import DETECTOR, apply_control, controller_config, make_detector
+from lfd_ds.experiments.scenarios import ControlSpec
+from lfd_ds.interaction.admittance import Admittance
+from lfd_ds.interaction.controller import MotionComplianceController
+from lfd_ds.interaction.detector import GuidanceDetector
+from lfd_ds.interaction.probe_gate import PROBE_GATE, ProbeGate, lock_in_answer, probe_axis
+
+DT = 1.0 / 125.0
+
+
+def _tank():
+    return GuidanceDetector(dt=DT, dim=3, **DETECTOR)
+
+
+def _normal(sig, vel, dt=DT, f=3.0):
+    n = len(sig)
+    tau = np.arange(n) * dt
+    r = np.stack([np.sin(2 * np.pi * f * tau), np.cos(2 * np.pi * f * tau), np.ones(n), tau,
+                  np.zeros(n) + 1e-3 * np.arange(n) ** 0.5], axis=1)
+    return r.T @ r, r.T @ sig, r.T @ vel
+
+
+def test_the_lock_in_answer_is_the_damping_and_ignores_lag_springs_and_time_only_forces():
+    tau = np.arange(63) * DT
+    w = 2 * np.pi * 3.0
+    v = 0.03 * np.sin(w * (tau - 0.03))                       # the robot tracks 30 ms late
+    R, bf, bv = _normal(-40.0 * v + 5.0 + 2.0 * tau, v)       # a 40 N s/m hand on a ramp
+    assert lock_in_answer(R, bf, bv, 1e-3) == pytest.approx(40.0, rel=1e-6)
+    x = -0.03 / w * np.cos(w * (tau - 0.03))                  # position of that motion
+    R, bf, bv = _normal(-500.0 * x, v)                        # a spring: answers in quadrature
+    assert abs(lock_in_answer(R, bf, bv, 1e-3)) < 0.5
+    R, bf, bv = _normal(10.0 * np.sin(2 * np.pi * 0.3 * tau), v)   # a slow wobble ignores the motion
+    # (its curvature leaks a little)
+    assert abs(lock_in_answer(R, bf, bv, 1e-3)) < 0.5 * PROBE_GATE["threshold"]
+    R, bf, bv = _normal(5.0 + 0 * tau, 0 * tau)               # the robot did not move: no verdict
+    assert lock_in_answer(R, bf, bv, 1e-3) is None
+
+
+def test_the_probe_axis_is_orthogonal_to_the_push_and_horizontal_when_it_can_be():
+    for push in ([1.0, 0.0, 0.0], [0.3, -0.8, 0.2], [0.0, 0.1, -1.0]):
+        a = probe_axis(push)
+        assert abs(np.dot(a, push)) < 1e-12 and math.isclose(np.linalg.norm(a), 1.0)
+    assert probe_axis([0.3, -0.8, 0.2])[2] == 0.0
+
+
+def _run(source, gate=True, seconds=4.0, **kw):
+    """A point robot that moves as commanded (the probe included), pushed by ``source(t, v)``."""
+    det = ProbeGate(_tank(), **kw) if gate else _tank()
+    adm = Admittance(6.0, 60.0, DT, dim=3)
+    ctrl = MotionComplianceController(lambda x: np.zeros(3), det, adm, max_speed=0.5)
+    x, v = np.zeros(3), np.zeros(3)
+    hs, gs, probe = [], [], []
+    for k in range(int(seconds / DT)):
+        f = source(k * DT, v)
+        v = ctrl.step(x, f, v)
+        x = x + DT * v
+        hs.append(ctrl.h)
+        gs.append(det.g if gate else 1.0)
+        probe.append(list(det.probe_velocity) if gate else [0.0] * 3)
+    return np.array(hs), np.array(gs), np.array(probe), det
+
+
+def _hand(max_force=6.0, gain=120.0):
+    want = np.array([0.0, 0.15, 0.0])
+
+    def force(t, v):
+        if t < 0.5:
+            return np.zeros(3)
+        f = gain * (want - v)
+        n = np.linalg.norm(f)
+        return f * min(1.0, max_force / n) if n > 0 else f
+    return force
+
+
+def _cable(t, v):
+    # a 10 N cable at 0.3 Hz: its force ignores the motion
+    if t <= 0.2:
+        return np.zeros(3)
+    return np.array([0.0, 10.0, 0.0]) * max(0.0, math.sin(2 * math.pi * 0.3 * (t - 0.2)))
+
+
+def test_a_weak_hand_answers_and_is_followed():
+    h, g, probe, det = _run(_hand())
+    assert det.answers and det.answers[0][1] >= PROBE_GATE["threshold"]
+    assert h.max() > 0.5 and g[-1] > 0.99                     # detected, the gate open
+    assert np.abs(probe).max() <= PROBE_GATE["amplitude"] + 1e-12
+
+
+def test_a_cable_that_ignores_the_motion_is_rejected_and_without_the_gate_it_is_followed():
+    h, g, _, det = _run(_cable, seconds=3.0)
+    assert det.answers and all(b is None or b < PROBE_GATE["threshold"] for _, b in det.answers)
+    assert h.max() < 0.05                                     # never compliant
+    h_off, *_ = _run(_cable, gate=False, seconds=3.0)
+    assert h_off.max() > 0.5                                  # the tank alone follows the cable
+
+
+def test_a_rejected_contact_does_not_reopen_on_what_the_tank_kept():
+    def shove(t, v):
+        return np.array([0.0, 40.0, 0.0]) if 0.5 <= t < 0.9 else np.zeros(3)
+    h, g, _, det = _run(shove, seconds=4.0)
+    assert h.max() <= PROBE_GATE["rearm_h"]                   # reopened only once the tank let go
+    # with the rule off (reopen whatever the tank holds) the lingering h comes through
+    h_off, *_ = _run(shove, seconds=4.0, rearm_h=0.999)
+    assert h_off.max() > 0.5
+
+
+def test_h_eff_stays_within_zero_and_the_inner_h_under_fuzzed_forces():
+    rng = np.random.default_rng(3)
+    det = ProbeGate(_tank())
+    for k in range(3000):
+        f = rng.normal(0.0, rng.choice([0.5, 5.0, 50.0]), 3).tolist()
+        if k % 97 == 0:
+            f[k % 3] = float("nan")
+        det.set_motion(rng.normal(0.0, 0.05, 3).tolist())
+        h = det.step(f)
+        assert 0.0 <= h <= det.tank_h + 1e-12 <= 1.0 + 1e-12
+        assert all(math.isfinite(a) and abs(a) <= PROBE_GATE["amplitude"] + 1e-12 for a in det.probe_velocity)
+
+
+@pytest.mark.parametrize(("kw", "needle"), [
+    ({"amplitude": 0.0}, "amplitude: expected a positive number, found 0.0"),
+    ({"off_force": 2.0}, "off_force: expected below onset_force"),
+    ({"frequency": 40.0}, "frequency: expected below a quarter of the control rate"),
+    ({"window": 0.2}, "window: expected at least one probe period"),
+    ({"rearm_h": 1.0}, "rearm_h: expected a ratio in [0, 1)"),
+    ({"early_factor": 0.5}, "early_factor: expected a number >= 1"),
+])
+def test_bad_settings_are_refused_with_what_was_expected(kw, needle):
+    with pytest.raises(ConfigError, match=None) as exc:
+        ProbeGate(_tank(), **kw)
+    assert needle in str(exc.value)
+
+
+def test_the_scenario_key_reaches_the_detector_controllers_on_force_scenarios_only():
+    on = ControlSpec.from_dict({"probe": True})
+    cfg = apply_control(controller_config("proposed"), on)
+    assert cfg.probe and isinstance(make_detector(cfg, DT), ProbeGate)
+    assert cfg.as_dict()["probe"] == PROBE_GATE and "probes every contact" in cfg.description
+    assert "probe" not in controller_config("proposed").as_dict()             # earlier rows print as before
+    assert not isinstance(make_detector(controller_config("proposed"), DT), ProbeGate)
+    assert not apply_control(controller_config("admittance-low"), on).probe    # no detector to gate
+    full = ControlSpec.from_dict({"probe": True, "wrench": "full"})
+    assert not apply_control(controller_config("proposed"), full).probe       # the 6-D controller does not
+    with pytest.raises(ConfigError, match="key 'probe': expected true or false, found 'yes'"):
+        ControlSpec.from_dict({"probe": "yes"})
+    with pytest.raises(ConfigError, match="ControllerConfig.probe"):
+        controller_config("proposed").replace(probe=True, wrench="full")
