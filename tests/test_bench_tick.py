@@ -19,6 +19,8 @@ def test_bench_tick_prints_and_writes_its_figures(tmp_path, capsys):
         r = doc["results"][case]
         assert r["n"] == 300 and 0 < r["median_us"] <= r["p99_us"]
     assert doc["dim"] == 3 and doc["target_median_us"] == 20.0
+    assert doc["reference_us"] > 0 and "machine reference" in out
+    assert doc["results"]["controller_step_guards_probe"]["n"] == 300
 
 
 def test_strict_mode_fails_when_the_target_is_missed(monkeypatch, capsys):

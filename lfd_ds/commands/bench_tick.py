@@ -34,6 +34,7 @@ from lfd_ds.interaction.controller import MotionComplianceController
 from lfd_ds.interaction.detector import GuidanceDetector
 from lfd_ds.interaction.learned_detector import LearnedDetector
 from lfd_ds.interaction.limits import CommandLimits
+from lfd_ds.interaction.probe_gate import ProbeGate
 from lfd_ds.interaction.task_fit import TaskFitGate
 from lfd_ds.interaction.wrench_filter import SpikeFilter
 
@@ -106,6 +107,10 @@ def _cases(dim: int):
             "... and the task-fit gate over a matching-law adaptation of 3 linear DS (the session's shape)",
             guarded(TaskFitGate(TaskAdaptation(tasks, initial="t0", gain=100.0, law="matching")))),
     }
+    if dim == 3:
+        cases["controller_step_guards_probe"] = (
+            "... with every guard and the probing gate (lfd_ds.interaction.probe_gate)",
+            guarded(LinearDS(A, max_speed=0.5), ProbeGate(detector())))
     if dim == 3 and default_classifier_path().is_file():
         learned = LearnedDetector(GuidanceDetector(dt=dt, dim=3, **LEARNED_TANK),
                                   cached_classifier(default_classifier_path()), **LEARNED_GATE)
@@ -113,6 +118,19 @@ def _cases(dim: int):
             "... the guards and the learned gate (features, classifier, gate) on the guidance detector",
             guarded(LinearDS(A, max_speed=0.5), learned))
     return cases
+
+
+def machine_reference(calls: int = 2000) -> float:
+    """Median time (us) of one fixed pure-Python workload, ``sum(range(1000))``: the machine's speed
+    for code like the controller's, so tick figures of different days or machines can be compared
+    (the ratio of a case to it is steadier than the case alone; about 8-10 us on a fast desktop)."""
+    clock = time.perf_counter_ns
+    ns = []
+    for _ in range(calls):
+        t0 = clock()
+        sum(range(1000))
+        ns.append(clock() - t0)
+    return _stats(ns)["median_us"]
 
 
 def measure(steps: int = 20000, warmup: int = 2000, dim: int = 3, seed: int = 0) -> dict:
@@ -154,6 +172,7 @@ def measure(steps: int = 20000, warmup: int = 2000, dim: int = 3, seed: int = 0)
                 x = x + xd * 1e-3
         results[key] = {"what": label, **_stats(ns)}
     return {
+        "reference_us": machine_reference(),
         "results": results, "timer_overhead_us": _stats(overhead)["median_us"], "dim": dim,
         "target_median_us": TARGET_US,
         "target_met": all(results[k]["median_us"] <= TARGET_US
@@ -178,7 +197,8 @@ def run(args: argparse.Namespace) -> int:
     print(f"{'case':<30} {'median':>9} {'p99':>9} {'mean':>9}  [us]")
     for key, r in out["results"].items():
         print(f"{key:<30} {r['median_us']:9.2f} {r['p99_us']:9.2f} {r['mean_us']:9.2f}  {r['what']}")
-    print(f"timer overhead {out['timer_overhead_us']:.3f} us per call (included above)")
+    print(f"timer overhead {out['timer_overhead_us']:.3f} us per call (included above); machine "
+          f"reference: sum(range(1000)) takes {out['reference_us']:.1f} us here")
     verdict = "met" if out["target_met"] else "MISSED"
     print(f"target: controller step median <= {TARGET_US:g} us, with and without the guards: {verdict}")
     if out["learned_target_met"] is not None:
