@@ -22,11 +22,15 @@ the closed loop:
    probe's frequency. The robot's tracking lag turns the phasors alike, so it drops out; a force
    that ignores the motion has no component at the probe's frequency (answer near 0), and a
    spring-like pull answers in quadrature, which the real part discards.
-3. **Verdict.** ``b >= threshold``: a hand; the gate opens and stays open for this contact.
-   Otherwise (or when the robot could not move: no velocity at the probe's frequency) the contact
-   is rejected: the gate stays closed and the probe is repeated after ``retry`` s while the force
-   lasts (a hand that was misjudged gets another chance). A contact ends when the force has been
-   below ``off_force`` for ``rearm`` s; the next onset probes again.
+3. **Verdict.** ``b >= threshold``: a hand; the gate opens and stays open for this contact. The
+   fit is also taken after every whole probe period, and an answer of ``early_factor`` times the
+   threshold ends the probe there (a firm hand need not wait the whole window). Otherwise (or
+   when the robot could not move: no velocity at the probe's frequency) the contact is rejected:
+   the gate stays closed and the probe is repeated after ``retry`` s while the force lasts (a hand
+   that was misjudged gets another chance). A contact ends when the force has been below
+   ``off_force`` for ``rearm`` s, a rejected one only once the inner detector's h is at most
+   ``rearm_h`` (a tank's h outlasts a shove by seconds: reopening on it would make the robot
+   compliant with nobody there); the next onset probes again.
 
 The gate ``g`` (target 1 when idle or confirmed, 0 while probing (``hold=True``) or rejected)
 follows its target through a first-order lag with time constant ``gate_time``, and the detector's
@@ -57,7 +61,10 @@ from lfd_ds.errors import ConfigError
 __all__ = ["ProbeGate", "probe_axis", "lock_in_answer", "PROBE_GATE"]
 
 #: Default probe: velocity amplitude (m/s), frequency (Hz), window (s); onset and release forces
-#: (N), the answer threshold (N s/m), the re-arming and retry times (s), the gate's time constant.
+#: (N), the answer threshold (N s/m; the open-loop study's gap lies between 6.2 and 14), the
+#: re-arming and retry times (s), the gate's and the force filter's time constants (s), the inner
+#: h that lets a rejected contact end, the early-verdict factor. Chosen on seeds 0-1 of 11
+#: campaign scenarios (README, "Probing in the closed loop").
 PROBE_GATE = {"amplitude": 0.03, "frequency": 3.0, "window": 0.5, "onset_force": 1.5, "off_force": 0.75,
               "threshold": 10.0, "rearm": 0.6, "retry": 1.5, "gate_time": 0.02, "smoothing": 0.05,
               "rearm_h": 0.1, "early_factor": 2.5}
@@ -112,6 +119,11 @@ class ProbeGate:
         Time constant of the gate (s).
     smoothing : float
         Time constant of the force's low-pass filter (s).
+    rearm_h : float
+        The inner detector's h below which a rejected contact may end (in [0, 1)).
+    early_factor : float
+        An answer of this many times ``threshold`` after a whole period ends the probe (>= 1; inf:
+        always the whole window).
     hold : bool, default True
         Keep the gate closed while probing (False: the inner detector decides until the verdict).
     """
@@ -163,7 +175,7 @@ class ProbeGate:
         self._omega = 2.0 * math.pi * self.frequency
         self._n_window = int(round(self.window / dt))
         self._n_period = max(1, int(round(1.0 / (self.frequency * dt))))
-        #: the answer (N s/m) that could not move the robot: a tenth of the amplitude at the probe's frequency
+        #: below this velocity phasor (m/s, a tenth of the probe's RMS speed) the robot did not move
         self._min_speed = 0.1 * self.amplitude / math.sqrt(2.0)
         self.reset()
 
