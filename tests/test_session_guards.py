@@ -89,3 +89,15 @@ def test_commands_stay_within_the_limits_whatever_happens(task_models):
     assert np.linalg.norm(np.diff(v, axis=0), axis=1).max() / res.dt <= 2.0 + 1e-6
     assert res.metrics.passed, res.metrics.failed_targets                    # and the story still holds
     assert res.metrics.recognized == ["reach-left", "retreat", "reach-right"]
+
+
+def test_the_probing_gate_rejects_a_shove_and_still_follows_a_person(task_models):
+    """A 40 N, 400 ms shove at rest: the tank alone follows it; with the probe the force does not
+    answer and h stays 0, while a person is still detected within 1 s."""
+    sc = load_scenario("scenarios/suites/default/dist-shove-400ms-rest.toml")
+    on = _run(task_models, sc, PROPOSED.replace(probe=True)).metrics
+    assert on.false_detections == 0 and on.max_deviation_m <= 0.005, (on.false_detections, on.max_deviation_m)
+    off = _run(task_models, sc).metrics
+    assert off.false_detections >= 1
+    person = _run(task_models, load_scenario("short"), PROPOSED.replace(probe=True), reference=False).metrics
+    assert person.detection_status == ["detected"] and person.detection_latency_s[0] <= 1.0
