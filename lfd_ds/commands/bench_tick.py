@@ -122,8 +122,8 @@ def _cases(dim: int):
 
 def machine_reference(calls: int = 2000) -> float:
     """Median time (us) of one fixed pure-Python workload, ``sum(range(1000))``: the machine's speed
-    for code like the controller's, so tick figures of different days or machines can be compared
-    (the ratio of a case to it is steadier than the case alone; about 8-10 us on a fast desktop)."""
+    for code like the controller's at the time of the run, printed beside the tick figures so
+    that runs of different days or machines can be set against it."""
     clock = time.perf_counter_ns
     ns = []
     for _ in range(calls):
