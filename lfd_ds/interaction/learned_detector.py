@@ -46,6 +46,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from lfd_ds.errors import ConfigError
+from lfd_ds.interaction._wrapped import WrappedDetector
 from lfd_ds.interaction.classifier import GuidanceClassifier
 from lfd_ds.interaction.detector import GuidanceDetector
 from lfd_ds.interaction.features import GuidanceFeatures
@@ -153,7 +154,7 @@ def replay_gate(
     return out
 
 
-class LearnedDetector:
+class LearnedDetector(WrappedDetector):
     """The tank of :class:`~lfd_ds.interaction.detector.GuidanceDetector` gated by a classifier.
 
     Parameters
@@ -218,7 +219,7 @@ class LearnedDetector:
         self.rearm_time = float(rearm_time)
         self.latch_time = float(latch_time)
         self.close_time = float(close_time)
-        self.tank = tank
+        self.tank = self._inner = tank
         self.classifier = classifier
         self.p_on, self.p_off = float(p_on), float(p_off)
         self.rise_time, self.fall_time = float(rise_time), float(fall_time)
@@ -229,13 +230,6 @@ class LearnedDetector:
         self.reset()
 
     # -- the detector interface ----------------------------------------------------------------
-    @property
-    def dim(self) -> int:
-        return self.tank.dim
-
-    @property
-    def dt(self) -> float:
-        return self.tank.dt
 
     def reset(self) -> None:
         self.tank.reset()
@@ -289,40 +283,6 @@ class LearnedDetector:
     def latched(self) -> bool:
         """Whether the current contact is rejected for leaving the classifier's support."""
         return self._outside >= self.latch_time - 1e-12
-
-    @property
-    def h(self) -> float:
-        """``h_eff = h * g``."""
-        return self._h
-
-    @property
-    def tank_h(self) -> float:
-        """The tank's own h."""
-        return self.tank.h
-
-    @property
-    def energy(self) -> float:
-        return self.tank.energy
-
-    @property
-    def input_power(self) -> float:
-        return self.tank.input_power
-
-    @property
-    def _f(self) -> list[float]:
-        return self.tank._f
-
-    @property
-    def force(self) -> np.ndarray:
-        return self.tank.force
-
-    @property
-    def human_force(self) -> np.ndarray:
-        return self._h * np.asarray(self.tank.force)
-
-    @property
-    def faults(self) -> int:
-        return self.tank.faults
 
     def __repr__(self) -> str:
         return (

@@ -34,13 +34,14 @@ import numpy as np
 import numpy.typing as npt
 
 from lfd_ds.errors import ConfigError, DataError
+from lfd_ds.interaction._wrapped import WrappedDetector
 from lfd_ds.interaction.learned_detector import LearnedDetector
 from lfd_ds.interaction.wrench_detector import WrenchDetector
 
 __all__ = ["LearnedWrenchDetector"]
 
 
-class LearnedWrenchDetector:
+class LearnedWrenchDetector(WrappedDetector):
     """``h = max(h_f, h_tau)``: the learned gate on the force, a tank on the torque (module docstring).
 
     Parameters
@@ -69,18 +70,10 @@ class LearnedWrenchDetector:
         if abs(force.dt - torque.dt) > 1e-12 * max(force.dt, torque.dt):
             raise ConfigError(f"torque: expected the force detector's period {force.dt} s, "
                               f"found {torque.dt} s")
-        self.force_detector = force
+        self.force_detector = self._inner = force
         self.torque_detector = torque
         self._zero = [0.0, 0.0, 0.0]
         self.reset()
-
-    @property
-    def dim(self) -> int:
-        return 3
-
-    @property
-    def dt(self) -> float:
-        return self.force_detector.dt
 
     def reset(self) -> None:
         self.force_detector.reset()
@@ -113,11 +106,6 @@ class LearnedWrenchDetector:
 
     # -- read-only state -----------------------------------------------------------------
     @property
-    def h(self) -> float:
-        """``max(h_f, h_tau)``."""
-        return self._h
-
-    @property
     def force_h(self) -> float:
         """``h_f``, the gated force tank's ratio."""
         return self.force_detector.h
@@ -126,22 +114,6 @@ class LearnedWrenchDetector:
     def torque_h(self) -> float:
         """``h_tau``, the torque tank's ratio."""
         return self.torque_detector.h
-
-    @property
-    def energy(self) -> float:
-        return self.force_detector.energy
-
-    @property
-    def input_power(self) -> float:
-        return self.force_detector.input_power
-
-    @property
-    def _f(self) -> list[float]:
-        return self.force_detector._f
-
-    @property
-    def force(self) -> np.ndarray:
-        return self.force_detector.force
 
     @property
     def torque(self) -> np.ndarray:

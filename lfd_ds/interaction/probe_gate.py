@@ -57,6 +57,7 @@ import math
 import numpy as np
 
 from lfd_ds.errors import ConfigError
+from lfd_ds.interaction._wrapped import WrappedDetector
 
 __all__ = ["ProbeGate", "probe_axis", "lock_in_answer", "PROBE_GATE"]
 
@@ -99,7 +100,7 @@ def lock_in_answer(R: np.ndarray, bf: np.ndarray, bv: np.ndarray, min_speed: flo
     return b if math.isfinite(b) else None
 
 
-class ProbeGate:
+class ProbeGate(WrappedDetector):
     """``h_eff = h * g``: a detector whose contacts are let through only when the force answers a probe.
 
     Parameters
@@ -158,7 +159,7 @@ class ProbeGate:
         if window * frequency < 1.0:
             raise ConfigError(f"ProbeGate: window: expected at least one probe period "
                               f"({1.0 / frequency:g} s), found {window!r}")
-        self.detector = detector
+        self.detector = self._inner = detector
         self.amplitude, self.frequency, self.window = float(amplitude), float(frequency), float(window)
         self.onset_force, self.off_force = float(onset_force), float(off_force)
         self.threshold, self.rearm, self.retry = float(threshold), float(rearm), float(retry)
@@ -180,13 +181,6 @@ class ProbeGate:
         self.reset()
 
     # -- the detector interface ----------------------------------------------------------------
-    @property
-    def dim(self) -> int:
-        return 3
-
-    @property
-    def dt(self) -> float:
-        return self.detector.dt
 
     def reset(self) -> None:
         self.detector.reset()
@@ -306,40 +300,6 @@ class ProbeGate:
     @property
     def probing(self) -> bool:
         return self.state == _PROBING
-
-    @property
-    def h(self) -> float:
-        """``h_eff = h * g``."""
-        return self._h
-
-    @property
-    def tank_h(self) -> float:
-        """The inner detector's h."""
-        return self.detector.h
-
-    @property
-    def energy(self) -> float:
-        return self.detector.energy
-
-    @property
-    def input_power(self) -> float:
-        return self.detector.input_power
-
-    @property
-    def _f(self) -> list[float]:
-        return self.detector._f
-
-    @property
-    def force(self) -> np.ndarray:
-        return self.detector.force
-
-    @property
-    def human_force(self) -> np.ndarray:
-        return self._h * np.asarray(self.detector.force)
-
-    @property
-    def faults(self) -> int:
-        return self.detector.faults
 
     def __repr__(self) -> str:
         return (f"ProbeGate({self.detector!r}, amplitude={self.amplitude}, frequency={self.frequency}, "
