@@ -3,8 +3,8 @@
 :class:`~lfd_ds.interaction.learned_detector.LearnedDetector`,
 :class:`~lfd_ds.interaction.probe_gate.ProbeGate` and
 :class:`~lfd_ds.interaction.learned_wrench.LearnedWrenchDetector` each hold a detector of the
-force (``_inner``) and a ratio of their own (``_h``). The controller, the bias guard and the
-session read the same attributes of all of them; this mixin gives them once.
+force (``_inner``) and a ratio of their own (``_h``, from their ``_step_list``). The controller,
+the bias guard and the session read the same attributes of all of them; this mixin gives them once.
 """
 
 from __future__ import annotations
@@ -19,6 +19,11 @@ class WrappedDetector:
 
     _inner: object
     _h: float
+
+    def step(self, force) -> float:
+        """One sample of the force (N): the wrapper's ratio (its ``_step_list`` on a list)."""
+        f = [float(a) for a in np.asarray(force, dtype=float).reshape(-1)]
+        return self._step_list(f)
 
     @property
     def dim(self) -> int:

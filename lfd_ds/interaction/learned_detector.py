@@ -274,11 +274,6 @@ class LearnedDetector(WrappedDetector):
         self._h = h * self.g
         return self._h
 
-    def step(self, force) -> float:
-        """One sample: the gated ratio ``h_eff``."""
-        f = [float(a) for a in np.asarray(force, dtype=float).reshape(-1)]
-        return self._step_list(f)
-
     @property
     def latched(self) -> bool:
         """Whether the current contact is rejected for leaving the classifier's support."""

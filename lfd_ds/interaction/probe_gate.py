@@ -292,11 +292,6 @@ class ProbeGate(WrappedDetector):
         self._h = h * self.g
         return self._h
 
-    def step(self, force) -> float:
-        """One sample: the gated ratio ``h_eff``."""
-        f = [float(a) for a in np.asarray(force, dtype=float).reshape(-1)]
-        return self._step_list(f)
-
     @property
     def probing(self) -> bool:
         return self.state == _PROBING
