@@ -151,6 +151,7 @@ def test_the_scenario_key_reaches_the_detector_controllers_on_force_scenarios_on
     assert "probe" not in controller_config("proposed").as_dict()             # earlier rows print as before
     assert not isinstance(make_detector(controller_config("proposed"), DT), ProbeGate)
     assert not apply_control(controller_config("admittance-low"), on).probe    # no detector to gate
+    assert not apply_control(controller_config("paper"), on).probe             # the method as published
     full = ControlSpec.from_dict({"probe": True, "wrench": "full"})
     assert not apply_control(controller_config("proposed"), full).probe       # the 6-D controller does not
     with pytest.raises(ConfigError, match="key 'probe': expected true or false, found 'yes'"):

@@ -472,7 +472,8 @@ def apply_control(config: ControllerConfig, control) -> ControllerConfig:
     ``commit`` and the gate's ``fit_angle``, ``fit_window``, ``fit_evidence`` and
     ``fit_oppose_window`` to the controllers with the task-fit gate, when they run the task
     adaptation (the file's values over the controller's own ``task_fit_params``); ``probe`` to
-    the detector controllers on force scenarios (``wrench = "force"``).
+    the guarded detector controllers (``proposed``, ``proposed-learned``; not ``paper``, the
+    method as published) on force scenarios (``wrench = "force"``).
     Nothing set: ``config`` itself.
     """
     changes = {}
@@ -488,8 +489,9 @@ def apply_control(config: ControllerConfig, control) -> ControllerConfig:
         changes["commit"] = control.commit
         if control.commit == "let-go":
             changes["description"] = f"{config.description}; commits to a task at the let-go"
-    if (control.probe is not None and config.kind == "detector" and control.wrench == "force"
-            and control.probe != config.probe):
+    # like the task-fit keys, only for the guarded controllers: --controller paper stays as published
+    if (control.probe is not None and config.kind == "detector" and config.spike_filter
+            and control.wrench == "force" and control.probe != config.probe):
         changes["probe"] = control.probe
         changes["description"] = (f"{changes.get('description', config.description)}; "
                                   + ("probes every contact" if control.probe else "no probe"))

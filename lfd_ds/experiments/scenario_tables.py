@@ -430,9 +430,10 @@ class ControlSpec:
         The time constant of the gate's average of the opposing force (s, >= 0; ``oppose_window``);
         None: the gate's own (``fit_window``).
     probe : bool or None
-        Whether the detector controllers probe every contact and follow it only when the force
-        answers (:class:`~lfd_ds.interaction.probe_gate.ProbeGate`); None: the controller's own
-        (off). Force scenarios only: with ``wrench = "full"`` it is ignored.
+        Whether the guarded controllers (``proposed``, ``proposed-learned``; not ``paper``) probe
+        every contact and follow it only when the force answers
+        (:class:`~lfd_ds.interaction.probe_gate.ProbeGate`); None: the controller's own (off).
+        Force scenarios only: with ``wrench = "full"`` it is ignored.
     """
 
     ds: str = "adaptive"

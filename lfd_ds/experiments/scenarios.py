@@ -66,7 +66,7 @@ one line naming the file, the key, what was expected and what was found)::
     fit_evidence = 0.3               # this time constant (s), over at least this much pushing (s);
                                      # default: the gate's own (these values)
     fit_oppose_window = 0.5          # ... and the opposing force's average (s; default fit_window)
-    probe = false                    # true: the detector controllers probe every contact with a
+    probe = false                    # true: the guarded controllers probe every contact with a
                                      # 1.6 mm motion and follow it only when the force answers
                                      # (interaction/probe_gate.py; force scenarios only)
 

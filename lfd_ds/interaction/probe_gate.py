@@ -53,6 +53,7 @@ the onset) before the robot yields.
 from __future__ import annotations
 
 import math
+from collections import deque
 
 import numpy as np
 
@@ -70,8 +71,15 @@ PROBE_GATE = {"amplitude": 0.03, "frequency": 3.0, "window": 0.5, "onset_force":
               "threshold": 10.0, "rearm": 0.6, "retry": 1.5, "gate_time": 0.02, "smoothing": 0.05,
               "rearm_h": 0.1, "early_factor": 2.5}
 
+#: How many verdicts :attr:`ProbeGate.answers` keeps.
+MAX_ANSWERS = 1000
+
 _IDLE, _PROBING, _ACCEPTED, _REJECTED = "idle", "probing", "accepted", "rejected"
 _N = 5  # regressors: sin, cos, 1, tau, force along the push
+
+
+def _is_number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
 
 
 def probe_axis(push: list[float]) -> list[float]:
@@ -144,10 +152,10 @@ class ProbeGate(WrappedDetector):
         for name, v in (("amplitude", amplitude), ("frequency", frequency), ("window", window),
                         ("onset_force", onset_force), ("off_force", off_force), ("threshold", threshold),
                         ("gate_time", gate_time), ("smoothing", smoothing)):
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+            if not (_is_number(v) and math.isfinite(v) and v > 0):
                 raise ConfigError(f"ProbeGate: {name}: expected a positive number, found {v!r}")
         for name, v in (("rearm", rearm), ("retry", retry)):
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
+            if not (_is_number(v) and math.isfinite(v) and v >= 0):
                 raise ConfigError(f"ProbeGate: {name}: expected a time >= 0 (s), found {v!r}")
         if off_force >= onset_force:
             raise ConfigError(f"ProbeGate: off_force: expected below onset_force {onset_force!r} N, "
@@ -164,10 +172,10 @@ class ProbeGate(WrappedDetector):
         self.onset_force, self.off_force = float(onset_force), float(off_force)
         self.threshold, self.rearm, self.retry = float(threshold), float(rearm), float(retry)
         self.gate_time, self.smoothing, self.hold = float(gate_time), float(smoothing), bool(hold)
-        if not (isinstance(rearm_h, (int, float)) and 0.0 <= rearm_h < 1.0):
+        if not (_is_number(rearm_h) and 0.0 <= rearm_h < 1.0):
             raise ConfigError(f"ProbeGate: rearm_h: expected a ratio in [0, 1), found {rearm_h!r}")
         self.rearm_h = float(rearm_h)
-        if not (isinstance(early_factor, (int, float)) and early_factor >= 1.0):
+        if not (_is_number(early_factor) and early_factor >= 1.0):
             raise ConfigError(f"ProbeGate: early_factor: expected a number >= 1 (inf: never early), "
                               f"found {early_factor!r}")
         self.early_factor = float(early_factor)
@@ -198,8 +206,9 @@ class ProbeGate(WrappedDetector):
         self._R = [[0.0] * _N for _ in range(_N)]
         self._bf = [0.0] * _N
         self._bv = [0.0] * _N
-        #: the verdicts so far: (time of the verdict in s since reset, answer in N s/m or None)
-        self.answers: list[tuple[float, float | None]] = []
+        #: the latest verdicts: (time of the verdict in s since reset, answer in N s/m or None); the
+        #: last :data:`MAX_ANSWERS`, so a long session under a steady force does not grow it
+        self.answers: deque[tuple[float, float | None]] = deque(maxlen=MAX_ANSWERS)
         self._t = 0.0
 
     def set_motion(self, velocity) -> None:
