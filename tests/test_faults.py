@@ -23,6 +23,16 @@ def test_bias_and_drift_add_to_the_force_only():
     assert np.all(w[:, 3:] == 0.0)
 
 
+def test_an_offset_step_appears_at_its_time_and_bad_times_are_refused():
+    w = _readings(SensorFaults(step=(0.0, -5.0, 0.0), step_time=0.4), n=100)
+    assert np.all(w[:50, :3] == 0.0)                                  # t < 0.4 s
+    np.testing.assert_allclose(w[50:, :3], np.tile([0.0, -5.0, 0.0], (50, 1)))
+    assert SensorFaults(step=(1.0, 0.0, 0.0)).any and not SensorFaults(step_time=3.0).any
+    for bad in (-1.0, math.inf, True, "2"):
+        with pytest.raises(ConfigError, match="SensorFaults.step_time: expected a time >= 0"):
+            SensorFaults(step=(1.0, 0.0, 0.0), step_time=bad)
+
+
 def test_rates_of_spikes_nan_and_dropouts_are_what_was_asked():
     w = _readings(SensorFaults(spike_rate=0.05, spike_magnitude=280.0, nan_rate=0.02, seed=3), n=20000)
     spikes = np.nanmax(np.abs(w[:, :3]), axis=1) > 0

@@ -153,6 +153,24 @@ def test_the_estimate_is_clamped_and_big_jumps_are_not_learned():
     assert abs(be.bias[2]) < 0.15  # above quiet: looks like a push
 
 
+def test_a_load_that_does_not_answer_is_absorbed_at_the_absorb_rate_whatever_the_tank_says():
+    be = BiasEstimator(3, DT, startup_time=0.0)
+    F = [0.0, 5.0, 0.0]
+    for _ in range(125):  # 1 s of a 5 N step with a full tank: the quiet tests do not learn it
+        be.step(F, 0.0, 3.0)
+    assert abs(be.bias[1]) < 1e-9
+    for _ in range(250):  # 2 s judged "no hand" by a probing gate
+        be.step(F, 0.0, 3.0, absorb=True)
+    assert be.bias[1] == pytest.approx(5.0, abs=0.05)
+    for _ in range(250):  # never faster than absorb_rate, never beyond the clamp
+        prev = list(be.bias)
+        be.step([0.0, 40.0, 0.0], 1.0, 3.0, absorb=True)
+        assert abs(be.bias[1] - prev[1]) <= be.absorb_rate * DT + 1e-12
+    assert be.bias[1] == be.max_bias
+    with pytest.raises(ConfigError, match="absorb_rate: expected a positive number"):
+        BiasEstimator(3, DT, absorb_rate=0.0)
+
+
 # -- limits -------------------------------------------------------------------------------------
 
 

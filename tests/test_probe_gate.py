@@ -13,6 +13,7 @@ from lfd_ds import ConfigError
 from lfd_ds.experiments.controllers import DETECTOR, apply_control, controller_config, make_detector
 from lfd_ds.experiments.scenarios import ControlSpec
 from lfd_ds.interaction.admittance import Admittance
+from lfd_ds.interaction.bias import BiasEstimator
 from lfd_ds.interaction.controller import MotionComplianceController
 from lfd_ds.interaction.detector import GuidanceDetector
 from lfd_ds.interaction.probe_gate import PROBE_GATE, ProbeGate, lock_in_answer, probe_axis
@@ -116,6 +117,55 @@ def test_a_rejected_contact_does_not_reopen_on_what_the_tank_kept():
     assert h_off.max() > 0.5
 
 
+def _offset_step(max_probes, seconds=12.0, hand=None):
+    """A still robot with the bias guard; a 5 N offset appears at 1 s and stays; ``hand(t, v)``
+    adds a person's force."""
+    det = ProbeGate(_tank(), max_probes=max_probes)
+    ctrl = MotionComplianceController(lambda x: np.zeros(3), det, Admittance(6.0, 60.0, DT, dim=3),
+                                      max_speed=0.5, bias=BiasEstimator(3, DT))
+    x, v = np.zeros(3), np.zeros(3)
+    path, hs = [], []
+    for k in range(int(seconds / DT)):
+        f = np.array([0.0, 5.0, 0.0]) if k * DT >= 1.0 else np.zeros(3)
+        if hand is not None:
+            f = f + hand(k * DT, v)
+        v = ctrl.step(x, f, v)
+        x = x + DT * v
+        path.append(x.copy())
+        hs.append(ctrl.h)
+    return det, ctrl, np.array(path), np.array(hs)
+
+
+def test_a_steady_load_is_probed_at_most_max_probes_times_then_becomes_bias():
+    det, ctrl, path, h = _offset_step(PROBE_GATE["max_probes"])
+    assert len(det.answers) == PROBE_GATE["max_probes"] == 2
+    assert ctrl.bias_estimate[1] == pytest.approx(5.0, abs=0.2)        # absorbed into the estimate
+    assert det.state == "idle" and det.g > 0.99                        # the contact is over
+    assert h.max() <= PROBE_GATE["rearm_h"]                            # never compliant
+    assert np.abs(path).max() < 2e-3 and np.abs(path[-1]).max() < 5e-4  # 1.6 mm swings, back home
+    # with no limit the same offset is probed every 1.5 s for as long as it lasts, and stays
+    det_off, ctrl_off, path_off, _ = _offset_step(None)
+    assert len(det_off.answers) >= 6 and abs(ctrl_off.bias_estimate[1]) < 0.2
+    assert np.abs(np.diff(path_off[-400:], axis=0)).max() > 0.0        # still moving at the end
+
+
+def test_a_person_after_an_absorbed_offset_is_probed_without_waiting_for_the_tank():
+    # the offset is absorbed by about 5 s, the tank still drains until about 7.4 s
+    hand = _hand(max_force=8.0)
+    _, _, path, h = _offset_step(PROBE_GATE["max_probes"], seconds=7.0,
+                                 hand=lambda t, v: hand(t - 5.0, v) if t >= 5.0 else np.zeros(3))
+    k = int(round(5.0 / DT))
+    assert h[:k].max() <= PROBE_GATE["rearm_h"]                         # the offset: no compliance
+    assert h[k:].max() > 0.5 and path[-1][1] > 0.02                     # the person: followed
+
+
+def test_a_probe_leaves_the_tool_where_it_found_it():
+    # no task pulls the tool back (holding): every probe must return it by itself
+    det, _, path, _ = _offset_step(None, seconds=6.0)
+    ends = [int(round(t / DT)) for t, _ in det.answers]
+    assert len(ends) >= 3 and all(np.abs(path[k]).max() < 2.5e-4 for k in ends)
+
+
 def test_h_eff_stays_within_zero_and_the_inner_h_under_fuzzed_forces():
     rng = np.random.default_rng(3)
     det = ProbeGate(_tank())
@@ -136,6 +186,9 @@ def test_h_eff_stays_within_zero_and_the_inner_h_under_fuzzed_forces():
     ({"window": 0.2}, "window: expected at least one probe period"),
     ({"rearm_h": 1.0}, "rearm_h: expected a ratio in [0, 1)"),
     ({"early_factor": 0.5}, "early_factor: expected a number >= 1"),
+    ({"max_probes": 0}, "max_probes: expected a whole number >= 1 or None (no limit), found 0"),
+    ({"max_probes": 1.5}, "max_probes: expected a whole number >= 1 or None"),
+    ({"max_probes": True}, "max_probes: expected a whole number >= 1 or None"),
 ])
 def test_bad_settings_are_refused_with_what_was_expected(kw, needle):
     with pytest.raises(ConfigError, match=None) as exc:

@@ -57,6 +57,7 @@ def test_the_default_suite_covers_the_families():
         "sensor: noise",
         "sensor: constant bias",
         "sensor: drifting bias",
+        "sensor: offset step",
         "sensor: spikes",
         "sensor: NaN and dropouts",
         "robot: command delay",
@@ -140,6 +141,14 @@ goal_error_m = false
     assert ref.disturbances == () and not ref.has_faults and ref.sensor == trial.sensor
 
 
+def test_an_offset_step_reaches_the_trials_faults_and_its_reference_has_none():
+    sc = load_scenario("scenarios/suites/default/sensor-step-5Nmy.toml")
+    assert sc.sensor.step == (0.0, -5.0, 0.0) and sc.sensor.step_time == 2.5 and sc.has_faults
+    trial = draw_trial(sc, 0, TASKS)
+    assert trial.faults.step == (0.0, -5.0, 0.0) and trial.faults.step_time == 2.5
+    assert not trial.without_faults().has_faults and not sc.sensor.without_faults().has_faults
+
+
 def test_a_train_of_impacts_and_each_kind_builds_its_actors():
     sc = Scenario(
         name="kinds",
@@ -193,6 +202,7 @@ def test_a_train_of_impacts_and_each_kind_builds_its_actors():
         ("duration = 10.0\n[sensor]\nbias = [1.0, 2.0]\n", r"sensor.*key 'bias'"),
         ("duration = 10.0\n[sensor]\nnoize = 1.0\n", r"sensor.*key 'noize'"),
         ("duration = 10.0\n[sensor]\nspike_rate = 1.5\n", "fraction"),
+        ("duration = 10.0\n[sensor]\nstep_time = -1.0\n", r"sensor.*key 'step_time'"),
         ("duration = 10.0\n[expect]\ngoal_error_m = -1.0\n", r"expect.*goal_error_m"),
         ("duration = 10.0\n[robot]\ncommand_delay = 'soon'\n", r"robot.*command_delay"),
         ("duration = [10.0\n", "valid TOML"),

@@ -101,3 +101,17 @@ def test_the_probing_gate_rejects_a_shove_and_still_follows_a_person(task_models
     assert off.false_detections >= 1
     person = _run(task_models, load_scenario("short"), PROPOSED.replace(probe=True), reference=False).metrics
     assert person.detection_status == ["detected"] and person.detection_latency_s[0] <= 1.0
+
+
+def test_the_probing_gate_turns_an_offset_step_into_bias_not_motion(task_models):
+    """A 5 N offset that appears after the zeroing: the guards alone follow it as a lean (the bias
+    estimate does not learn a jump); with the probe it is rejected twice, absorbed into the
+    estimate, and a person is still followed afterwards."""
+    sc = load_scenario("short").replace(name="step", sensor={"step": [0.0, -5.0, 0.0], "step_time": 1.0})
+    on = _run(task_models, sc, PROPOSED.replace(probe=True))
+    m = on.metrics
+    assert m.false_detections == 0 and m.max_deviation_m <= 0.005, (m.false_detections, m.max_deviation_m)
+    assert m.detection_status == ["detected"] and m.passed, m.failed_targets
+    assert on.bias[-1][1] - on.reference.bias[-1][1] == pytest.approx(-5.0, abs=0.3)
+    off = _run(task_models, sc, reference=False).metrics
+    assert off.false_detections >= 1

@@ -270,6 +270,8 @@ class SensorSpec:
     torque_zeroing: float = 0.01
     bias: tuple[float, float, float] = (0.0, 0.0, 0.0)
     drift: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    step: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    step_time: float = 0.0
     spike_rate: float = 0.0
     spike_magnitude: float = 100.0
     nan_rate: float = 0.0
@@ -282,18 +284,20 @@ class SensorSpec:
     def __post_init__(self):
         w = _Where("sensor")
         set_ = object.__setattr__
-        for name in ("noise", "torque_noise", "zeroing", "torque_zeroing", "spike_magnitude"):
+        for name in ("noise", "torque_noise", "zeroing", "torque_zeroing", "spike_magnitude", "step_time"):
             set_(self, name, w.number(name, getattr(self, name), low=0.0))
         for name in ("spike_rate", "nan_rate", "dropout_rate"):
             set_(self, name, w.fraction(name, getattr(self, name)))
         set_(self, "bias", w.point("bias", self.bias))
         set_(self, "drift", w.point("drift", self.drift))
+        set_(self, "step", w.point("step", self.step))
 
     @property
     def has_faults(self) -> bool:
         return (
             any(self.bias)
             or any(self.drift)
+            or any(self.step)
             or self.spike_rate > 0
             or self.nan_rate > 0
             or self.dropout_rate > 0
@@ -301,7 +305,8 @@ class SensorSpec:
 
     def without_faults(self) -> SensorSpec:
         return dataclasses.replace(
-            self, bias=(0.0, 0.0, 0.0), drift=(0.0, 0.0, 0.0), spike_rate=0.0, nan_rate=0.0, dropout_rate=0.0
+            self, bias=(0.0, 0.0, 0.0), drift=(0.0, 0.0, 0.0), step=(0.0, 0.0, 0.0), spike_rate=0.0,
+            nan_rate=0.0, dropout_rate=0.0,
         )
 
 

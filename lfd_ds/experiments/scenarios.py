@@ -75,6 +75,8 @@ one line naming the file, the key, what was expected and what was found)::
     zeroing = 0.3                    # N: std of the offset an imperfect zeroing leaves, per run
     bias = [0.0, 0.0, 0.0]           # N, constant offset (a fault)
     drift = [0.0, 0.0, 0.0]          # N/s (a fault)
+    step = [0.0, 0.0, 0.0]           # N, an offset that appears at step_time (a fault)
+    step_time = 0.0                  # s
     spike_rate = 0.0                 # fraction of ticks with a spike of spike_magnitude (N)
     spike_magnitude = 100.0
     nan_rate = 0.0                   # fraction of ticks with a non-finite sample
@@ -117,7 +119,7 @@ With ``[control] wrench = "full"`` only the guidance detector's tank runs on the
 baselines and the learned gate keep to the force (the orientation held).
 
 The sensor's noise and zeroing are its nominal imperfections (kept in the reference run); its
-bias, drift, spikes, NaN and dropouts and the robot's delay and lag are faults (removed from the
+bias, drift, offset step, spikes, NaN and dropouts and the robot's delay and lag are faults (removed from the
 reference run, together with the disturbances). :meth:`Scenario.draw` turns a scenario and a
 seed into a :class:`~lfd_ds.experiments.trial.Trial`, the concrete run.
 """

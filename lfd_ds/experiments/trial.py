@@ -338,6 +338,8 @@ def draw_trial(scenario: Scenario, seed: int | None, tasks: Mapping) -> Trial:
     faults = SensorFaults(
         bias=s.bias,
         drift=s.drift,
+        step=s.step,
+        step_time=s.step_time,
         spike_rate=s.spike_rate,
         spike_magnitude=s.spike_magnitude,
         nan_rate=s.nan_rate,

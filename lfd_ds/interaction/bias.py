@@ -15,13 +15,20 @@ The paper's answer is to zero the sensor; :class:`BiasEstimator` does that and k
    residual force, low-passed over ``filter_time``, is small (``|F - b| < quiet``), ``b`` moves
    toward it by at most ``rate dt`` per axis. A real push fills the tank within a fraction of a
    second and freezes the estimate; before that it can move ``b`` by a few hundredths of a newton.
-3. **Clamp.** ``|b_i| <= max_bias`` per axis (10 N): beyond that the offset is no offset (a
+3. **Absorbing a load that does not answer.** With ``absorb`` (the controller passes it while a
+   probing gate, :mod:`lfd_ds.interaction.probe_gate`, has rejected the current contact
+   ``max_probes`` times: the force did not answer the robot's motion, so it is no hand) the
+   estimate moves toward the residual at ``absorb_rate`` (5 N/s), whatever the tank and h say. So an
+   offset step that appears after the start-up, which the quiet tests below cannot learn, is
+   learned in about a second once the probes have judged it.
+4. **Clamp.** ``|b_i| <= max_bias`` per axis (10 N): beyond that the offset is no offset (a
    broken sensor, a tool that should be declared as payload) and the estimate stops there.
 
 What it handles (default parameters): a constant offset of up to 10 N per axis present at the
 start, and an offset drifting at up to ``rate`` = 0.5 N/s (the default suite checks 0.1 N/s). A
-sudden offset jump later than the start-up of more than ``quiet`` (3 N) is not learned: it looks
-like a push, the detector takes it for one, and only a re-zeroing at rest removes it.
+sudden offset jump later than the start-up of more than ``quiet`` (3 N) is not learned by the quiet
+tests: it looks like a push, and the detector takes it for one. Only a probing gate (step 3), or a
+re-zeroing at rest, removes it.
 
 **A person leaning on the tool** does not become bias: a lean above the detection threshold is
 detected as guidance within about a second and freezes the estimate for as long as it lasts (the
@@ -119,6 +126,8 @@ class BiasEstimator:
         Clamp of the estimate per axis (N).
     filter_time : float
         Time constant of the residual's low-pass (s).
+    absorb_rate : float
+        Largest change of the estimate (N/s per axis) while absorbing a load that does not answer.
 
     Attributes
     ----------
@@ -140,8 +149,10 @@ class BiasEstimator:
         energy_quiet: float = 0.2,
         max_bias: float = 10.0,
         filter_time: float = 0.2,
+        absorb_rate: float = 5.0,
     ):
         for name, v in (
+            ("absorb_rate", absorb_rate),
             ("dt", dt),
             ("rate", rate),
             ("quiet", quiet),
@@ -163,6 +174,7 @@ class BiasEstimator:
         self.h_quiet = float(h_quiet)
         self.energy_quiet = float(energy_quiet)
         self.max_bias = float(max_bias)
+        self.absorb_rate = float(absorb_rate)
         self._alpha = -math.expm1(-dt / filter_time)
         self.reset()
 
@@ -185,9 +197,10 @@ class BiasEstimator:
         return [R[i][0] * b[0] + R[i][1] * b[1] + R[i][2] * b[2] for i in range(3)]
 
     def step(self, force: Sequence[float], h: float, energy: float = 0.0,
-             rotation: Sequence[Sequence[float]] | None = None) -> list[float]:
+             rotation: Sequence[Sequence[float]] | None = None, absorb: bool = False) -> list[float]:
         """Update with one (filtered, finite) force sample and the detector's previous h and tank
-        energy (J); returns ``F - b``.
+        energy (J); returns ``F - b``. ``absorb``: the force is a load that does not answer (step 3
+        of the module docstring); the estimate follows it at ``absorb_rate``.
 
         ``rotation`` (3x3, sensor frame to base frame; None: the frames agree) keeps the estimate
         in the sensor's frame, where an F/T offset is fixed: the force is turned into that frame,
@@ -197,7 +210,7 @@ class BiasEstimator:
         if rotation is not None:
             R = rotation
             fs = [R[0][i] * force[0] + R[1][i] * force[1] + R[2][i] * force[2] for i in range(3)]
-            fs = self.step(fs, h, energy)
+            fs = self.step(fs, h, energy, absorb=absorb)
             return [R[i][0] * fs[0] + R[i][1] * fs[1] + R[i][2] * fs[2] for i in range(3)]
         if self._k < self.startup_ticks:
             self._k += 1
@@ -215,11 +228,14 @@ class BiasEstimator:
             li = lp[i] + a * (force[i] - bias[i] - lp[i])
             lp[i] = li
             s2 += li * li
-        if h < self.h_quiet and energy < self.energy_quiet and s2 < self.quiet * self.quiet:
+        if absorb or (h < self.h_quiet and energy < self.energy_quiet and s2 < self.quiet * self.quiet):
             # the pure bias_update, inlined for the 1 kHz loop (tested equal)
-            step, m = self.rate * self.dt, self.max_bias
+            step, m = (self.absorb_rate if absorb else self.rate) * self.dt, self.max_bias
             for i in range(n):
                 r = lp[i]
                 b = bias[i] + (r if -step <= r <= step else (step if r > 0 else -step))
-                bias[i] = m if b > m else (-m if b < -m else b)
+                b = m if b > m else (-m if b < -m else b)
+                if absorb:  # the residual moves with the estimate at once (no overshoot at the fast rate)
+                    lp[i] -= b - bias[i]
+                bias[i] = b
         return [force[i] - bias[i] for i in range(n)]

@@ -80,6 +80,8 @@ class MotionComplianceController:
     bias : BiasEstimator, optional
         Zeroing at start-up and online offset estimate (:mod:`lfd_ds.interaction.bias`): the
         detector and the admittance get ``F - b``; during the zeroing window the command is zero.
+        With a probing detector (``probes``), a contact it reports ``unanswered`` is absorbed into
+        the estimate (``BiasEstimator.step(..., absorb=True)``).
     limits : CommandLimits, optional
         Speed, acceleration and workspace limits applied to the command last
         (:mod:`lfd_ds.interaction.limits`).
@@ -212,7 +214,9 @@ class MotionComplianceController:
                 self.stop_reason = (f"F/T sensor unusable: no valid force sample for "
                                     f"{self._filter.dark_time:.3f} s")
         if self._bias is not None:
-            fl = self._bias.step(fl, self._detector.h, self._detector.energy, self._sensor_rotation)
+            # a load that a probing gate judged as no hand (it did not answer) may become bias
+            absorb = self._probe is not None and getattr(self._probe, "unanswered", False)
+            fl = self._bias.step(fl, self._detector.h, self._detector.energy, self._sensor_rotation, absorb)
         self._force_used = fl
         if x_dot_real is None:
             vr = self._xd

@@ -12,9 +12,12 @@ the closed loop:
 1. **Onset.** When the force the detector sees (low-passed over ``smoothing`` s) exceeds
    ``onset_force`` and no probe has judged this contact yet, a probe starts along the axis
    orthogonal to the force (horizontal when the force is not vertical): a small sinusoidal
-   velocity ``amplitude sin(2 pi frequency tau)``, added to the command by the controller
-   (:attr:`probe_velocity`). Its displacement is ``amplitude / (2 pi frequency)`` (1.6 mm by
-   default).
+   velocity ``amplitude cos(2 pi frequency tau)``, added to the command by the controller
+   (:attr:`probe_velocity`). Its displacement ``amplitude / (2 pi frequency) sin(2 pi frequency
+   tau)`` swings by at most 1.6 mm (default) to either side and is zero again at every half
+   period, so a probe of whole half periods leaves the tool where it found it, even where no task
+   pulls it back (holding). (A sine would leave up to ``2 amplitude / (2 pi frequency)``, 3.2 mm,
+   after an odd number of half periods.)
 2. **Lock-in.** Over ``window`` s the gate regresses the force along the axis and the robot's
    *measured* velocity along it on the probe's sine and cosine, an offset, a linear trend and the
    force along the push (what a slightly tilted axis lets in). The two phasors give the answer
@@ -27,10 +30,16 @@ the closed loop:
    threshold ends the probe there (a firm hand need not wait the whole window). Otherwise (or
    when the robot could not move: no velocity at the probe's frequency) the contact is rejected:
    the gate stays closed and the probe is repeated after ``retry`` s while the force lasts (a hand
-   that was misjudged gets another chance). A contact ends when the force has been below
-   ``off_force`` for ``rearm`` s, a rejected one only once the inner detector's h is at most
-   ``rearm_h`` (a tank's h outlasts a shove by seconds: reopening on it would make the robot
-   compliant with nobody there); the next onset probes again.
+   that was misjudged gets another chance), up to ``max_probes`` probes per contact. A contact
+   rejected that many times is a *load that does not answer* (:attr:`unanswered`: a cable's
+   steady pull, a sensor offset that appeared after the start-up): it is not probed again, and
+   the controller's bias estimate absorbs it (:meth:`BiasEstimator.step`, ``absorb``), so that a
+   fault costs at most ``max_probes`` probes, however long it lasts. Once the force has been
+   below ``off_force`` for ``rearm`` s (absorbed, or gone), the next onset is a new contact and is
+   probed, even while the inner detector's h still drains. A contact ends when the
+   force has been below ``off_force`` for ``rearm`` s, a rejected one only once the inner
+   detector's h is at most ``rearm_h`` (a tank's h outlasts a shove by seconds: reopening on it
+   would make the robot compliant with nobody there); the next onset probes again.
 
 The gate ``g`` (target 1 when idle or confirmed, 0 while probing (``hold=True``) or rejected)
 follows its target through a first-order lag with time constant ``gate_time``, and the detector's
@@ -41,13 +50,15 @@ Why stability and passivity still hold (Appendix A.2-A.3 of the paper): ``0 <= g
 untouched, and only the signal playing h is smaller. With the additive composition the storage
 function's derivative (eq. 40) has no ``dh/dt`` term, so any such signal keeps the paper's
 condition. The probe itself is a bounded velocity (``amplitude``) added to the command for at
-most ``window`` s per onset, zero mean over whole periods; like the task velocity it is an
-exogenous, bounded input, not a feedback of the force, and the command limits apply to it.
+most ``window`` s per onset (rounded to whole half periods, so its net displacement is zero); like
+the task velocity it is an exogenous, bounded input, not a feedback of the force, and the command
+limits apply to it.
 
 The price: the probe is motion that neither the task nor a person asked for. It runs only while
 a force above ``onset_force`` acts on the tool after the spike filter and the bias estimate, at
-most 1.6 mm, once per ``retry`` s; with ``hold`` a person waits for the verdict (``window`` s after
-the onset) before the robot yields.
+most 1.6 mm, once per ``retry`` s and at most ``max_probes`` times per contact; with ``hold`` a
+person waits for the verdict (``window`` s after the onset) before the robot yields, and a hand
+misjudged ``max_probes`` times is absorbed as a load until the contact ends (let go, push again).
 """
 
 from __future__ import annotations
@@ -66,10 +77,12 @@ __all__ = ["ProbeGate", "probe_axis", "lock_in_answer", "PROBE_GATE"]
 #: (N), the answer threshold (N s/m; the open-loop study's gap lies between 6.2 and 14), the
 #: re-arming and retry times (s), the gate's and the force filter's time constants (s), the inner
 #: h that lets a rejected contact end, the early-verdict factor. Chosen on seeds 0-1 of 11
-#: campaign scenarios (README, "Probing in the closed loop").
+#: campaign scenarios (README, "Probing in the closed loop"). The probes per contact (the first and
+#: one retry: every misjudged hand of the held-out campaign was followed at its first retry) were
+#: set later, with the offset-step family.
 PROBE_GATE = {"amplitude": 0.03, "frequency": 3.0, "window": 0.5, "onset_force": 1.5, "off_force": 0.75,
               "threshold": 10.0, "rearm": 0.6, "retry": 1.5, "gate_time": 0.02, "smoothing": 0.05,
-              "rearm_h": 0.1, "early_factor": 2.5}
+              "rearm_h": 0.1, "early_factor": 2.5, "max_probes": 2}
 
 #: How many verdicts :attr:`ProbeGate.answers` keeps.
 MAX_ANSWERS = 1000
@@ -116,7 +129,8 @@ class ProbeGate(WrappedDetector):
     detector : GuidanceDetector or LearnedDetector
         The inner detector (3-D); its h is gated.
     amplitude, frequency, window : float
-        The probe's velocity amplitude (m/s), frequency (Hz) and length (s).
+        The probe's velocity amplitude (m/s), frequency (Hz) and length (s, rounded to whole half
+        periods).
     onset_force, off_force : float
         A contact starts when the smoothed force exceeds ``onset_force`` (N) and ends when it has
         stayed below ``off_force`` (N) for ``rearm`` s.
@@ -133,6 +147,9 @@ class ProbeGate(WrappedDetector):
     early_factor : float
         An answer of this many times ``threshold`` after a whole period ends the probe (>= 1; inf:
         always the whole window).
+    max_probes : int or None
+        Probes per contact (>= 1); a contact rejected that many times is :attr:`unanswered` and is
+        not probed again. None: no limit (a retry every ``retry`` s for as long as the force lasts).
     hold : bool, default True
         Keep the gate closed while probing (False: the inner detector decides until the verdict).
     """
@@ -146,7 +163,8 @@ class ProbeGate(WrappedDetector):
                  threshold: float = PROBE_GATE["threshold"], rearm: float = PROBE_GATE["rearm"],
                  retry: float = PROBE_GATE["retry"], gate_time: float = PROBE_GATE["gate_time"],
                  smoothing: float = PROBE_GATE["smoothing"], rearm_h: float = PROBE_GATE["rearm_h"],
-                 early_factor: float = PROBE_GATE["early_factor"], hold: bool = True):
+                 early_factor: float = PROBE_GATE["early_factor"],
+                 max_probes: int | None = PROBE_GATE["max_probes"], hold: bool = True):
         if int(detector.dim) != 3:
             raise ConfigError(f"ProbeGate: expected a 3-D detector, found dimension {detector.dim}")
         for name, v in (("amplitude", amplitude), ("frequency", frequency), ("window", window),
@@ -179,11 +197,20 @@ class ProbeGate(WrappedDetector):
             raise ConfigError(f"ProbeGate: early_factor: expected a number >= 1 (inf: never early), "
                               f"found {early_factor!r}")
         self.early_factor = float(early_factor)
+        if max_probes is not None and not (isinstance(max_probes, int) and not isinstance(max_probes, bool)
+                                           and max_probes >= 1):
+            raise ConfigError(f"ProbeGate: max_probes: expected a whole number >= 1 or None (no limit), "
+                              f"found {max_probes!r}")
+        self.max_probes = max_probes
         self._a_lp = -math.expm1(-dt / self.smoothing)
         self._a_g = -math.expm1(-dt / self.gate_time)
-        self._omega = 2.0 * math.pi * self.frequency
-        self._n_window = int(round(self.window / dt))
-        self._n_period = max(1, int(round(1.0 / (self.frequency * dt))))
+        # A half period of whole ticks, and the window of whole half periods: the commanded
+        # velocity A cos(omega (j - 1/2) dt), j = 1..n, then sums to zero displacement exactly, also
+        # when an early verdict ends it after whole periods (3 Hz becomes 2.98 Hz at 125 Hz).
+        n_half = max(1, int(round(0.5 / (self.frequency * dt))))
+        self._omega = math.pi / (n_half * dt)
+        self._n_period = 2 * n_half
+        self._n_window = n_half * max(2, int(round(2.0 * self.window * self.frequency)))
         #: below this velocity phasor (m/s, a tenth of the probe's RMS speed) the robot did not move
         self._min_speed = 0.1 * self.amplitude / math.sqrt(2.0)
         self.reset()
@@ -199,6 +226,7 @@ class ProbeGate(WrappedDetector):
         self._quiet = 0.0
         self._since = 0.0  # s in the current state
         self._k = 0  # ticks of the current probe
+        self._tries = 0  # probes of the current contact
         self._axis = [0.0, 0.0, 0.0]
         self._push = [0.0, 0.0, 0.0]
         self._probe = [0.0, 0.0, 0.0]
@@ -230,6 +258,7 @@ class ProbeGate(WrappedDetector):
         self._bf = [0.0] * _N
         self._bv = [0.0] * _N
         self._k = 0
+        self._tries += 1
         self.state, self._since = _PROBING, 0.0
 
     def _accumulate(self, f: list[float]) -> None:
@@ -272,9 +301,15 @@ class ProbeGate(WrappedDetector):
             # the contact is over; a rejected one only once the inner detector has let go of what it
             # put in (a tank's h outlasts the force: reopening on it would follow nobody)
             state = self.state = _IDLE
+            self._tries = 0
+        elif self._tries and self._quiet >= self.rearm and state == _REJECTED:
+            # the force has gone (absorbed as bias, or removed) while the tank still drains: the next
+            # onset is a new contact and is probed (a person need not wait for the tank)
+            self._tries = 0
         if state == _IDLE and mag > self.onset_force:
             self._start_probe()
-        elif state == _REJECTED and self._since >= self.retry and mag > self.onset_force:
+        elif (state == _REJECTED and self._since >= self.retry and mag > self.onset_force
+              and not self.unanswered):
             self._start_probe()
         if self.state == _PROBING:
             early = None
@@ -285,7 +320,7 @@ class ProbeGate(WrappedDetector):
             if self._k < self._n_window and early is None:
                 self._accumulate(f)
                 self._k += 1
-                s = self.amplitude * math.sin(self._omega * self._k * dt)
+                s = self.amplitude * math.cos(self._omega * (self._k - 0.5) * dt)
                 ax = self._axis
                 self._probe = [s * ax[0], s * ax[1], s * ax[2]]
             else:
@@ -305,6 +340,13 @@ class ProbeGate(WrappedDetector):
     def probing(self) -> bool:
         return self.state == _PROBING
 
+    @property
+    def unanswered(self) -> bool:
+        """Whether the current contact was rejected ``max_probes`` times: a load that does not answer,
+        which is not probed again (the bias guard may absorb it) until the contact ends."""
+        return (self.state == _REJECTED and self.max_probes is not None
+                and self._tries >= self.max_probes)
+
     def __repr__(self) -> str:
         return (f"ProbeGate({self.detector!r}, amplitude={self.amplitude}, frequency={self.frequency}, "
-                f"window={self.window}, threshold={self.threshold})")
+                f"window={self.window}, threshold={self.threshold}, max_probes={self.max_probes})")

@@ -51,6 +51,11 @@ class SensorFaults:
         Constant force offset (N, base frame).
     drift : (float, float, float)
         Offset growth (N/s) from the start of the run.
+    step : (float, float, float)
+        An offset that appears at ``step_time`` (N, base frame): a cable plugged in, a tool that
+        warms, a knock on the sensor; what a zeroing at the start cannot remove.
+    step_time : float
+        When ``step`` appears (s from the start of the run).
     spike_rate : float
         Probability per tick of a spike on one force axis (random axis and sign).
     spike_magnitude : float
@@ -64,6 +69,8 @@ class SensorFaults:
 
     bias: tuple[float, float, float] = (0.0, 0.0, 0.0)
     drift: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    step: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    step_time: float = 0.0
     spike_rate: float = 0.0
     spike_magnitude: float = 100.0
     nan_rate: float = 0.0
@@ -73,6 +80,10 @@ class SensorFaults:
     def __post_init__(self):
         object.__setattr__(self, "bias", _vec3("SensorFaults.bias", self.bias))
         object.__setattr__(self, "drift", _vec3("SensorFaults.drift", self.drift))
+        object.__setattr__(self, "step", _vec3("SensorFaults.step", self.step))
+        if not (isinstance(self.step_time, (int, float)) and not isinstance(self.step_time, bool)
+                and math.isfinite(self.step_time) and self.step_time >= 0):
+            raise ConfigError(f"SensorFaults.step_time: expected a time >= 0 (s), found {self.step_time!r}")
         for name in ("nan_rate", "spike_rate", "dropout_rate"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and 0.0 <= v <= 1.0):
@@ -84,18 +95,19 @@ class SensorFaults:
     @property
     def any(self) -> bool:
         """Whether any fault is on."""
-        return self != SensorFaults(seed=self.seed)
+        return self != SensorFaults(seed=self.seed, step_time=self.step_time)
 
     def injector(self) -> Callable[[np.ndarray, float], np.ndarray]:
         """A stateful ``inject(wrench, t) -> wrench`` that applies the faults tick by tick."""
         rng = np.random.default_rng([int(self.seed), 77])
-        bias, drift = np.asarray(self.bias), np.asarray(self.drift)
+        bias, drift, jump = np.asarray(self.bias), np.asarray(self.drift), np.asarray(self.step)
+        t_jump = float(self.step_time)
         state: dict = {"last": None}
 
         def inject(wrench: np.ndarray, t: float) -> np.ndarray:
             w = np.array(wrench, dtype=float)
             n = min(3, w.shape[0])
-            w[:n] += (bias + drift * t)[:n]
+            w[:n] += (bias + drift * t + (jump if t >= t_jump else 0.0))[:n]
             r_drop, r_spike, r_nan = rng.random(3)
             if r_drop < self.dropout_rate and state["last"] is not None:
                 return state["last"].copy()

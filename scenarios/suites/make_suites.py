@@ -279,6 +279,24 @@ def default_suite() -> list[tuple[str, str]]:
                 task,
             )
         )
+    for level, vec in (
+        ("3 N +x", "[3.0, 0.0, 0.0]"),
+        ("5 N -y", "[0.0, -5.0, 0.0]"),
+        ("8 N diagonal", "[4.6, 4.6, -4.6]"),
+    ):
+        slug = level.replace(" ", "").replace("+", "p").replace("-", "m")
+        add(
+            scenario(
+                f"sensor-step-{slug}",
+                "sensor: offset step",
+                level,
+                f"an F/T offset of {level} appears at 2.5 s, after the zeroing; "
+                "a guidance to reach-left at 10 s",
+                20.0,
+                guide(start=10.0) + table("sensor", step=vec, step_time=2.5),
+                task,
+            )
+        )
     for pct in (2, 5, 10):
         add(
             scenario(
