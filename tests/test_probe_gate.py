@@ -56,9 +56,9 @@ def test_the_probe_axis_is_orthogonal_to_the_push_and_horizontal_when_it_can_be(
     assert probe_axis([0.3, -0.8, 0.2])[2] == 0.0
 
 
-def _run(source, gate=True, seconds=4.0, **kw):
+def _run(source, gate=True, seconds=4.0, inner=None, **kw):
     """A point robot that moves as commanded (the probe included), pushed by ``source(t, v)``."""
-    det = ProbeGate(_tank(), **kw) if gate else _tank()
+    det = ProbeGate(inner or _tank(), **kw) if gate else _tank()
     adm = Admittance(6.0, 60.0, DT, dim=3)
     ctrl = MotionComplianceController(lambda x: np.zeros(3), det, adm, max_speed=0.5)
     x, v = np.zeros(3), np.zeros(3)
@@ -107,6 +107,34 @@ def test_a_cable_that_ignores_the_motion_is_rejected_and_without_the_gate_it_is_
     assert h_off.max() > 0.5                                  # the tank alone follows the cable
 
 
+class _DoubtingGate:
+    """An inner gate that never lets anything through (a learned gate whose window left its support),
+    over a real tank."""
+
+    def __init__(self):
+        self._tank = _tank()
+        self.dim, self.dt = 3, DT
+
+    def reset(self):
+        self._tank.reset()
+
+    def _step_list(self, f):
+        self._tank._step_list(f)
+        return 0.0
+
+    h = 0.0
+    tank_h = property(lambda self: self._tank.h)
+    energy = property(lambda self: self._tank.energy)
+    _f = property(lambda self: self._tank._f)
+
+
+def test_a_hands_answer_outranks_the_inner_gates_doubt():
+    h, _, _, det = _run(_hand(), inner=_DoubtingGate())
+    assert det.state == "accepted" and h.max() > 0.5                 # followed on the tank's h
+    h_off, _, _, det_off = _run(_hand(), inner=_DoubtingGate(), trust_answer=False)
+    assert det_off.state == "accepted" and h_off.max() == 0.0        # the inner gate's no stands
+
+
 def test_a_rejected_contact_does_not_reopen_on_what_the_tank_kept():
     def shove(t, v):
         return np.array([0.0, 40.0, 0.0]) if 0.5 <= t < 0.9 else np.zeros(3)
@@ -142,10 +170,10 @@ def test_a_steady_load_is_probed_at_most_max_probes_times_then_becomes_bias():
     assert ctrl.bias_estimate[1] == pytest.approx(5.0, abs=0.2)        # absorbed into the estimate
     assert det.state == "idle" and det.g > 0.99                        # the contact is over
     assert h.max() <= PROBE_GATE["rearm_h"]                            # never compliant
-    assert np.abs(path).max() < 2e-3 and np.abs(path[-1]).max() < 5e-4  # 1.6 mm swings, back home
+    assert np.abs(path).max() < 3.3e-3 and np.abs(path[-1]).max() < 5e-4  # 3.2 mm swings, back home
     # with no limit the same offset is probed every 1.5 s for as long as it lasts, and stays
     det_off, ctrl_off, path_off, _ = _offset_step(None)
-    assert len(det_off.answers) >= 6 and abs(ctrl_off.bias_estimate[1]) < 0.2
+    assert len(det_off.answers) >= 5 and abs(ctrl_off.bias_estimate[1]) < 0.2
     assert np.abs(np.diff(path_off[-400:], axis=0)).max() > 0.0        # still moving at the end
 
 
@@ -161,9 +189,20 @@ def test_a_person_after_an_absorbed_offset_is_probed_without_waiting_for_the_tan
 
 def test_a_probe_leaves_the_tool_where_it_found_it():
     # no task pulls the tool back (holding): every probe must return it by itself
-    det, _, path, _ = _offset_step(None, seconds=6.0)
+    det, _, path, _ = _offset_step(None, seconds=8.0)
     ends = [int(round(t / DT)) for t, _ in det.answers]
     assert len(ends) >= 3 and all(np.abs(path[k]).max() < 2.5e-4 for k in ends)
+
+
+def test_a_probe_cut_short_by_the_end_of_its_contact_still_comes_home_and_stops():
+    def tap(t, v):  # an impact: 16 ms of 20 N, gone for good before any verdict
+        return np.array([20.0, 0.0, 0.0]) if 0.5 <= t < 0.516 else np.zeros(3)
+    h, _, probe, det = _run(tap, seconds=3.0, rearm=0.3)             # over after 0.3 s of quiet
+    assert not det.answers and det.state == "idle"                   # no verdict: the contact ended
+    assert np.abs(probe[-50:]).max() == 0.0                           # the probe stopped...
+    # ... at the end of its period, where its displacement is zero (a point robot, no task)
+    x = np.cumsum(probe, axis=0) * DT
+    assert np.abs(x[-1]).max() < 1e-9 and np.abs(x).max() > 1e-3
 
 
 def test_h_eff_stays_within_zero_and_the_inner_h_under_fuzzed_forces():

@@ -12,12 +12,12 @@ the closed loop:
 1. **Onset.** When the force the detector sees (low-passed over ``smoothing`` s) exceeds
    ``onset_force`` and no probe has judged this contact yet, a probe starts along the axis
    orthogonal to the force (horizontal when the force is not vertical): a small sinusoidal
-   velocity ``amplitude cos(2 pi frequency tau)``, added to the command by the controller
-   (:attr:`probe_velocity`). Its displacement ``amplitude / (2 pi frequency) sin(2 pi frequency
-   tau)`` swings by at most 1.6 mm (default) to either side and is zero again at every half
-   period, so a probe of whole half periods leaves the tool where it found it, even where no task
-   pulls it back (holding). (A sine would leave up to ``2 amplitude / (2 pi frequency)``, 3.2 mm,
-   after an odd number of half periods.)
+   velocity ``amplitude sin(2 pi frequency tau)``, added to the command by the controller
+   (:attr:`probe_velocity`), for whole periods: its displacement ``amplitude / (2 pi frequency)
+   (1 - cos(2 pi frequency tau))`` goes out by at most 3.2 mm (default) to one side and is zero
+   again at the end of every period, so a probe leaves the tool where it found it, even where no
+   task pulls it back (holding). (A sine starts smoothly from rest, which a cosine does not: in the
+   closed loop a cosine's start made a 400 ms shove answer like a hand.)
 2. **Lock-in.** Over ``window`` s the gate regresses the force along the axis and the robot's
    *measured* velocity along it on the probe's sine and cosine, an offset, a linear trend and the
    force along the push (what a slightly tilted axis lets in). The two phasors give the answer
@@ -43,20 +43,23 @@ the closed loop:
 
 The gate ``g`` (target 1 when idle or confirmed, 0 while probing (``hold=True``) or rejected)
 follows its target through a first-order lag with time constant ``gate_time``, and the detector's
-ratio becomes ``h_eff = h * g``.
+ratio becomes ``h_eff = h * g``. Here h is the inner detector's ratio; once a probe has accepted the
+contact, the ratio of the inner detector's tank (``trust_answer``: a learned gate's doubts about
+the window's shape do not outrank a hand's answer).
 
 Why stability and passivity still hold (Appendix A.2-A.3 of the paper): ``0 <= g <= 1``, so
-``0 <= h_eff <= h <= 1`` at every tick; the tank (eqs. 4-8) and the admittance law (eq. 3) are
-untouched, and only the signal playing h is smaller. With the additive composition the storage
+``0 <= h_eff <= h <= 1`` at every tick (either h is a tank's or a gated tank's, in [0, 1]); the
+tank (eqs. 4-8) and the admittance law (eq. 3) are untouched, and only the signal playing h is
+smaller. With the additive composition the storage
 function's derivative (eq. 40) has no ``dh/dt`` term, so any such signal keeps the paper's
 condition. The probe itself is a bounded velocity (``amplitude``) added to the command for at
-most ``window`` s per onset (rounded to whole half periods, so its net displacement is zero); like
+most ``window`` s per onset (rounded to whole periods, so its net displacement is zero); like
 the task velocity it is an exogenous, bounded input, not a feedback of the force, and the command
 limits apply to it.
 
 The price: the probe is motion that neither the task nor a person asked for. It runs only while
 a force above ``onset_force`` acts on the tool after the spike filter and the bias estimate, at
-most 1.6 mm, once per ``retry`` s and at most ``max_probes`` times per contact; with ``hold`` a
+most 3.2 mm, once per ``retry`` s and at most ``max_probes`` times per contact; with ``hold`` a
 person waits for the verdict (``window`` s after the onset) before the robot yields, and a hand
 misjudged ``max_probes`` times is absorbed as a load until the contact ends (let go, push again).
 """
@@ -129,8 +132,8 @@ class ProbeGate(WrappedDetector):
     detector : GuidanceDetector or LearnedDetector
         The inner detector (3-D); its h is gated.
     amplitude, frequency, window : float
-        The probe's velocity amplitude (m/s), frequency (Hz) and length (s, rounded to whole half
-        periods).
+        The probe's velocity amplitude (m/s), frequency (Hz) and length (s, rounded to whole
+        periods: 0.5 s at 3 Hz is two periods, 0.67 s).
     onset_force, off_force : float
         A contact starts when the smoothed force exceeds ``onset_force`` (N) and ends when it has
         stayed below ``off_force`` (N) for ``rearm`` s.
@@ -150,6 +153,11 @@ class ProbeGate(WrappedDetector):
     max_probes : int or None
         Probes per contact (>= 1); a contact rejected that many times is :attr:`unanswered` and is
         not probed again. None: no limit (a retry every ``retry`` s for as long as the force lasts).
+    trust_answer : bool, default True
+        An accepted contact gets the inner detector's *tank* ratio (its ``tank_h``), not the inner
+        gate's: the probe's verdict (the force answered the motion) outranks a learned gate's view
+        of the window's shape, which a robot that holds still during the probe pushes outside what
+        it saw in training. No effect on a plain tank. False: the inner gate keeps its own rules.
     hold : bool, default True
         Keep the gate closed while probing (False: the inner detector decides until the verdict).
     """
@@ -164,7 +172,8 @@ class ProbeGate(WrappedDetector):
                  retry: float = PROBE_GATE["retry"], gate_time: float = PROBE_GATE["gate_time"],
                  smoothing: float = PROBE_GATE["smoothing"], rearm_h: float = PROBE_GATE["rearm_h"],
                  early_factor: float = PROBE_GATE["early_factor"],
-                 max_probes: int | None = PROBE_GATE["max_probes"], hold: bool = True):
+                 max_probes: int | None = PROBE_GATE["max_probes"], trust_answer: bool = True,
+                 hold: bool = True):
         if int(detector.dim) != 3:
             raise ConfigError(f"ProbeGate: expected a 3-D detector, found dimension {detector.dim}")
         for name, v in (("amplitude", amplitude), ("frequency", frequency), ("window", window),
@@ -202,15 +211,15 @@ class ProbeGate(WrappedDetector):
             raise ConfigError(f"ProbeGate: max_probes: expected a whole number >= 1 or None (no limit), "
                               f"found {max_probes!r}")
         self.max_probes = max_probes
+        self.trust_answer = bool(trust_answer)
         self._a_lp = -math.expm1(-dt / self.smoothing)
         self._a_g = -math.expm1(-dt / self.gate_time)
-        # A half period of whole ticks, and the window of whole half periods: the commanded
-        # velocity A cos(omega (j - 1/2) dt), j = 1..n, then sums to zero displacement exactly, also
-        # when an early verdict ends it after whole periods (3 Hz becomes 2.98 Hz at 125 Hz).
-        n_half = max(1, int(round(0.5 / (self.frequency * dt))))
-        self._omega = math.pi / (n_half * dt)
-        self._n_period = 2 * n_half
-        self._n_window = n_half * max(2, int(round(2.0 * self.window * self.frequency)))
+        # A period of whole ticks, and the window of whole periods: the commanded velocity
+        # A sin(omega j dt), j = 1..n, then sums to zero displacement exactly, also when an early
+        # verdict ends it (3 Hz becomes 2.98 Hz at 125 Hz).
+        self._n_period = max(2, int(round(1.0 / (self.frequency * dt))))
+        self._omega = 2.0 * math.pi / (self._n_period * dt)
+        self._n_window = self._n_period * max(1, int(round(self.window * self.frequency)))
         #: below this velocity phasor (m/s, a tenth of the probe's RMS speed) the robot did not move
         self._min_speed = 0.1 * self.amplitude / math.sqrt(2.0)
         self.reset()
@@ -227,6 +236,7 @@ class ProbeGate(WrappedDetector):
         self._since = 0.0  # s in the current state
         self._k = 0  # ticks of the current probe
         self._tries = 0  # probes of the current contact
+        self._coast = 0  # ticks left of a probe whose contact ended before its verdict
         self._axis = [0.0, 0.0, 0.0]
         self._push = [0.0, 0.0, 0.0]
         self._probe = [0.0, 0.0, 0.0]
@@ -286,6 +296,8 @@ class ProbeGate(WrappedDetector):
     def _step_list(self, force: list[float]) -> float:
         det = self.detector
         h = det._step_list(force)
+        if self.trust_answer and self.state == _ACCEPTED:
+            h = getattr(det, "tank_h", h)  # a hand by its answer: the tank's h, not the inner gate's
         f = det._f
         dt = det.dt
         self._t += dt
@@ -300,13 +312,23 @@ class ProbeGate(WrappedDetector):
         if state != _IDLE and self._quiet >= self.rearm and (state != _REJECTED or h <= self.rearm_h):
             # the contact is over; a rejected one only once the inner detector has let go of what it
             # put in (a tank's h outlasts the force: reopening on it would follow nobody)
+            if state == _PROBING:  # no verdict; the motion runs to the end of its period (back home)
+                self._coast = (self._n_period - self._k % self._n_period) % self._n_period
+                if not self._coast:
+                    self._probe = [0.0, 0.0, 0.0]
             state = self.state = _IDLE
             self._tries = 0
         elif self._tries and self._quiet >= self.rearm and state == _REJECTED:
             # the force has gone (absorbed as bias, or removed) while the tank still drains: the next
             # onset is a new contact and is probed (a person need not wait for the tank)
             self._tries = 0
-        if state == _IDLE and mag > self.onset_force:
+        if self._coast:
+            self._k += 1
+            self._coast -= 1
+            s = self.amplitude * math.sin(self._omega * self._k * dt) if self._coast else 0.0
+            ax = self._axis
+            self._probe = [s * ax[0], s * ax[1], s * ax[2]]
+        elif state == _IDLE and mag > self.onset_force:
             self._start_probe()
         elif (state == _REJECTED and self._since >= self.retry and mag > self.onset_force
               and not self.unanswered):
@@ -320,7 +342,7 @@ class ProbeGate(WrappedDetector):
             if self._k < self._n_window and early is None:
                 self._accumulate(f)
                 self._k += 1
-                s = self.amplitude * math.cos(self._omega * (self._k - 0.5) * dt)
+                s = self.amplitude * math.sin(self._omega * self._k * dt)
                 ax = self._axis
                 self._probe = [s * ax[0], s * ax[1], s * ax[2]]
             else:
