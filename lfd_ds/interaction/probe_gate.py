@@ -81,8 +81,9 @@ __all__ = ["ProbeGate", "probe_axis", "lock_in_answer", "PROBE_GATE"]
 #: re-arming and retry times (s), the gate's and the force filter's time constants (s), the inner
 #: h that lets a rejected contact end, the early-verdict factor. Chosen on seeds 0-1 of 11
 #: campaign scenarios (README, "Probing in the closed loop"). The probes per contact (the first and
-#: one retry: every misjudged hand of the held-out campaign was followed at its first retry) were
-#: set later, with the offset-step family.
+#: one retry: every misjudged hand of the earlier held-out campaign was followed at its first
+#: retry), and the window of whole periods (two, against one: one period misjudged hands and once
+#: took an offset step for a hand) were set later, on seeds 0-2 of 14 scenarios.
 PROBE_GATE = {"amplitude": 0.03, "frequency": 3.0, "window": 0.5, "onset_force": 1.5, "off_force": 0.75,
               "threshold": 10.0, "rearm": 0.6, "retry": 1.5, "gate_time": 0.02, "smoothing": 0.05,
               "rearm_h": 0.1, "early_factor": 2.5, "max_probes": 2}
