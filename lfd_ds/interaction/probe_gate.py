@@ -25,9 +25,11 @@ the closed loop:
    probe's frequency. The robot's tracking lag turns the phasors alike, so it drops out; a force
    that ignores the motion has no component at the probe's frequency (answer near 0), and a
    spring-like pull answers in quadrature, which the real part discards.
-3. **Verdict.** ``b >= threshold``: a hand; the gate opens and stays open for this contact. The
-   fit is also taken after every whole probe period, and an answer of ``early_factor`` times the
-   threshold ends the probe there (a firm hand need not wait the whole window). Otherwise (or
+3. **Verdict.** ``b >= threshold``: a hand; the gate opens and stays open for this contact. With
+   a finite ``early_factor`` the fit is also taken after every whole probe period, and an answer of
+   ``early_factor`` times the threshold ends the probe there. That is off by default: one period is
+   too short to average out a force step or the arm's own settling inside the window, which
+   answered like a firm hand (35-46 N s/m) on the tuning seeds. Otherwise (or
    when the robot could not move: no velocity at the probe's frequency) the contact is rejected:
    the gate stays closed and the probe is repeated after ``retry`` s while the force lasts (a hand
    that was misjudged gets another chance), up to ``max_probes`` probes per contact. A contact
@@ -82,11 +84,12 @@ __all__ = ["ProbeGate", "probe_axis", "lock_in_answer", "PROBE_GATE"]
 #: h that lets a rejected contact end, the early-verdict factor. Chosen on seeds 0-1 of 11
 #: campaign scenarios (README, "Probing in the closed loop"). The probes per contact (the first and
 #: one retry: every misjudged hand of the earlier held-out campaign was followed at its first
-#: retry), and the window of whole periods (two, against one: one period misjudged hands and once
-#: took an offset step for a hand) were set later, on seeds 0-2 of 14 scenarios.
+#: retry), the window of whole periods (two, against one: one period misjudged hands and once
+#: took an offset step for a hand) and no early verdict (after one period a force step and the
+#: arm's settling answered like a hand) were set later, on seeds 0-2 of 14 scenarios.
 PROBE_GATE = {"amplitude": 0.03, "frequency": 3.0, "window": 0.5, "onset_force": 1.5, "off_force": 0.75,
               "threshold": 10.0, "rearm": 0.6, "retry": 1.5, "gate_time": 0.02, "smoothing": 0.05,
-              "rearm_h": 0.1, "early_factor": 2.5, "max_probes": 2}
+              "rearm_h": 0.1, "early_factor": None, "max_probes": 2}
 
 #: How many verdicts :attr:`ProbeGate.answers` keeps.
 MAX_ANSWERS = 1000
@@ -148,9 +151,9 @@ class ProbeGate(WrappedDetector):
         Time constant of the force's low-pass filter (s).
     rearm_h : float
         The inner detector's h below which a rejected contact may end (in [0, 1)).
-    early_factor : float
-        An answer of this many times ``threshold`` after a whole period ends the probe (>= 1; inf:
-        always the whole window).
+    early_factor : float or None
+        An answer of this many times ``threshold`` after a whole period ends the probe (>= 1; None,
+        the default, or inf: always the whole window).
     max_probes : int or None
         Probes per contact (>= 1); a contact rejected that many times is :attr:`unanswered` and is
         not probed again. None: no limit (a retry every ``retry`` s for as long as the force lasts).
@@ -172,7 +175,7 @@ class ProbeGate(WrappedDetector):
                  threshold: float = PROBE_GATE["threshold"], rearm: float = PROBE_GATE["rearm"],
                  retry: float = PROBE_GATE["retry"], gate_time: float = PROBE_GATE["gate_time"],
                  smoothing: float = PROBE_GATE["smoothing"], rearm_h: float = PROBE_GATE["rearm_h"],
-                 early_factor: float = PROBE_GATE["early_factor"],
+                 early_factor: float | None = PROBE_GATE["early_factor"],
                  max_probes: int | None = PROBE_GATE["max_probes"], trust_answer: bool = True,
                  hold: bool = True):
         if int(detector.dim) != 3:
@@ -203,9 +206,11 @@ class ProbeGate(WrappedDetector):
         if not (_is_number(rearm_h) and 0.0 <= rearm_h < 1.0):
             raise ConfigError(f"ProbeGate: rearm_h: expected a ratio in [0, 1), found {rearm_h!r}")
         self.rearm_h = float(rearm_h)
+        if early_factor is None:
+            early_factor = math.inf  # never early
         if not (_is_number(early_factor) and early_factor >= 1.0):
-            raise ConfigError(f"ProbeGate: early_factor: expected a number >= 1 (inf: never early), "
-                              f"found {early_factor!r}")
+            raise ConfigError(f"ProbeGate: early_factor: expected a number >= 1 (None or inf: never "
+                              f"early), found {early_factor!r}")
         self.early_factor = float(early_factor)
         if max_probes is not None and not (isinstance(max_probes, int) and not isinstance(max_probes, bool)
                                            and max_probes >= 1):
