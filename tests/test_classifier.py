@@ -315,7 +315,7 @@ def test_logs_round_trip_with_their_labels(tmp_path):
 
 def test_the_force_gate_is_trained_and_scored_on_force_scenarios_only():
     from lfd_ds.experiments.campaign import load_suite
-    from lfd_ds.experiments.detection import HELD_OUT_FAMILIES, force_scenarios
+    from lfd_ds.experiments.detection import HELD_OUT_FAMILIES, UNTRAINED_FAMILIES, force_scenarios
 
     suite = load_suite("default")
     kept = force_scenarios(suite)
@@ -323,7 +323,9 @@ def test_the_force_gate_is_trained_and_scored_on_force_scenarios_only():
     dropped = {s.family for s in suite} - {s.family for s in kept}
     assert dropped and all(f.startswith("torque") for f in dropped)
     # the shipped classifier's training set: the force scenarios minus the held-out family
-    assert len([s for s in kept if s.family not in HELD_OUT_FAMILIES]) == 48
+    # (the families newer than the shipped file are not trained on: the command still writes it)
+    assert len([s for s in kept if s.family not in (*HELD_OUT_FAMILIES, *UNTRAINED_FAMILIES)]) == 48
+    assert {s.family for s in kept} >= set(UNTRAINED_FAMILIES)
 
 
 def test_training_from_simulation_and_from_its_logs_gives_one_classifier(tmp_path):

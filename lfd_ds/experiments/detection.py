@@ -51,6 +51,7 @@ __all__ = [
     "gated_h",
     "tank_h",
     "HELD_OUT_FAMILIES",
+    "UNTRAINED_FAMILIES",
     "force_scenarios",
     "TRAIN_SEEDS",
     "EVAL_SEEDS",
@@ -59,6 +60,10 @@ __all__ = [
 
 #: Families kept out of training and used to test generalisation.
 HELD_OUT_FAMILIES = ("disturbance: slow wobble",)
+#: Families of the default suite newer than the shipped classifier, which never trains on them (so
+#: ``lfd-ds classifier train`` still writes the shipped file byte for byte); they are scored like
+#: every other family, as families it never saw.
+UNTRAINED_FAMILIES = ("sensor: offset step",)
 #: Seeds of the training data and of the evaluation (no campaign reports them).
 TRAIN_SEEDS = (100, 101)
 EVAL_SEEDS = (200, 201)
@@ -199,15 +204,17 @@ def train_classifier(
 ) -> tuple[GuidanceClassifier, dict, list[dict]]:
     """Generate the training traces (or take ``traces``, e.g. :func:`load_logs`) and fit the
     classifier; returns it, a training report and the traces (every ``stride``-th tick is a
-    training window). Traces of the ``held_out`` families are left out either way."""
+    training window). Traces of the ``held_out`` families and of :data:`UNTRAINED_FAMILIES` are
+    left out either way."""
     t0 = time.perf_counter()
+    skip = set(held_out) | set(UNTRAINED_FAMILIES)
     if traces is None:
-        scenarios = [s for s in force_scenarios(load_suite(suite)) if s.family not in held_out]
+        scenarios = [s for s in force_scenarios(load_suite(suite)) if s.family not in skip]
         if not scenarios:
             raise ConfigError(f"suite {suite!r}: no scenario left after holding out {list(held_out)}")
         traces = generate_traces(scenarios, seeds, models_dir, jobs=jobs)
     else:
-        traces = [t for t in traces if t["family"] not in held_out]
+        traces = [t for t in traces if t["family"] not in skip]
         scenarios = sorted({t["scenario"] for t in traces})
         seeds = sorted({int(t["seed"]) for t in traces})
         if not traces or not any(np.any(t["contact"]) for t in traces):
