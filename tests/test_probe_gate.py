@@ -194,6 +194,19 @@ def test_a_probe_leaves_the_tool_where_it_found_it():
     assert len(ends) >= 3 and all(np.abs(path[k]).max() < 2.5e-4 for k in ends)
 
 
+def test_a_hand_that_lets_go_before_the_verdict_is_not_followed_by_a_full_tank():
+    hand = _hand(max_force=15.0)
+
+    def push(t, v):  # a firm 0.6 s push that ends before the 0.67 s verdict
+        return hand(t, v) if t < 1.1 else np.zeros(3)
+    h, _, _, det = _run(push, seconds=3.0)
+    assert det.answers and det.answers[0][1] >= PROBE_GATE["threshold"]   # it did answer...
+    assert det.state != "accepted" and h.max() <= PROBE_GATE["rearm_h"]   # ... but is gone: no gate
+    # the same push held on is followed
+    h_on, _, _, det_on = _run(hand, seconds=3.0)
+    assert det_on.state == "accepted" and h_on.max() > 0.5
+
+
 def test_a_probe_cut_short_by_the_end_of_its_contact_still_comes_home_and_stops():
     def tap(t, v):  # an impact: 16 ms of 20 N, gone for good before any verdict
         return np.array([20.0, 0.0, 0.0]) if 0.5 <= t < 0.516 else np.zeros(3)

@@ -25,7 +25,9 @@ the closed loop:
    probe's frequency. The robot's tracking lag turns the phasors alike, so it drops out; a force
    that ignores the motion has no component at the probe's frequency (answer near 0), and a
    spring-like pull answers in quadrature, which the real part discards.
-3. **Verdict.** ``b >= threshold``: a hand; the gate opens and stays open for this contact. With
+3. **Verdict.** ``b >= threshold`` with this tick's force still above ``onset_force``: a hand; the gate opens
+   and stays open for this contact (a hand that let go during the probe is rejected: the tank
+   still holds its push, which an open gate would follow with nobody there). With
    a finite ``early_factor`` the fit is also taken after every whole probe period, and an answer of
    ``early_factor`` times the threshold ends the probe there. That is off by default: one period is
    too short to average out a force step or the arm's own settling inside the window, which
@@ -354,7 +356,11 @@ class ProbeGate(WrappedDetector):
             else:
                 b = self._verdict() if early is None else early
                 self.answers.append((round(self._t, 6), b))
-                self.state = _ACCEPTED if (b is not None and b >= self.threshold) else _REJECTED
+                # a hand, and still there: a person who let go during the probe (an abrupt let-go)
+                # leaves a tank full of their push, which an open gate would follow with nobody there
+                now = math.sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2])  # this tick's, not the 50 ms lag's
+                hand = b is not None and b >= self.threshold and now >= self.onset_force
+                self.state = _ACCEPTED if hand else _REJECTED
                 self._since = 0.0
                 self._probe = [0.0, 0.0, 0.0]
         state = self.state
