@@ -67,7 +67,7 @@ one line naming the file, the key, what was expected and what was found)::
                                      # default: the gate's own (these values)
     fit_oppose_window = 0.5          # ... and the opposing force's average (s; default fit_window)
     probe = false                    # true: the guarded controllers probe every contact with a
-                                     # 1.6 mm motion and follow it only when the force answers
+                                     # 3.2 mm out-and-back motion, follow it only if the force answers
                                      # (interaction/probe_gate.py; force scenarios only)
 
     [sensor]                         # the wrist F/T reading the controller sees

@@ -214,6 +214,7 @@ class ProbeGate(WrappedDetector):
             raise ConfigError(f"ProbeGate: early_factor: expected a number >= 1 (None or inf: never "
                               f"early), found {early_factor!r}")
         self.early_factor = float(early_factor)
+        self._early = math.isfinite(self.early_factor)  # no fit at whole periods when never early
         if max_probes is not None and not (isinstance(max_probes, int) and not isinstance(max_probes, bool)
                                            and max_probes >= 1):
             raise ConfigError(f"ProbeGate: max_probes: expected a whole number >= 1 or None (no limit), "
@@ -301,6 +302,12 @@ class ProbeGate(WrappedDetector):
         R = np.triu(R) + np.triu(R, 1).T
         return lock_in_answer(R, np.array(self._bf), np.array(self._bv), self._min_speed)
 
+    def _command(self, dt: float) -> None:
+        """The probe's velocity at tick ``_k`` (zero at every whole period: back where it started)."""
+        s = self.amplitude * math.sin(self._omega * self._k * dt)
+        ax = self._axis
+        self._probe = [s * ax[0], s * ax[1], s * ax[2]]
+
     def _step_list(self, force: list[float]) -> float:
         det = self.detector
         h = det._step_list(force)
@@ -333,9 +340,10 @@ class ProbeGate(WrappedDetector):
         if self._coast:
             self._k += 1
             self._coast -= 1
-            s = self.amplitude * math.sin(self._omega * self._k * dt) if self._coast else 0.0
-            ax = self._axis
-            self._probe = [s * ax[0], s * ax[1], s * ax[2]]
+            if self._coast:
+                self._command(dt)
+            else:  # the period is over: exactly still
+                self._probe = [0.0, 0.0, 0.0]
         elif state == _IDLE and mag > self.onset_force:
             self._start_probe()
         elif (state == _REJECTED and self._since >= self.retry and mag > self.onset_force
@@ -343,16 +351,15 @@ class ProbeGate(WrappedDetector):
             self._start_probe()
         if self.state == _PROBING:
             early = None
-            if self._k >= self._n_period and self._k % self._n_period == 0 and self._k < self._n_window:
+            if (self._early and self._k >= self._n_period and self._k % self._n_period == 0
+                    and self._k < self._n_window):
                 early = self._verdict()  # a clear answer after whole periods ends the probe early
                 if early is None or early < self.early_factor * self.threshold:
                     early = None
             if self._k < self._n_window and early is None:
                 self._accumulate(f)
                 self._k += 1
-                s = self.amplitude * math.sin(self._omega * self._k * dt)
-                ax = self._axis
-                self._probe = [s * ax[0], s * ax[1], s * ax[2]]
+                self._command(dt)
             else:
                 b = self._verdict() if early is None else early
                 self.answers.append((round(self._t, 6), b))
