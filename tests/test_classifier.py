@@ -366,3 +366,21 @@ def test_the_shipped_classifier_is_what_training_writes_now():
     assert rec["tank"] == LEARNED_TANK
     assert rec["held_out_families"] == list(HELD_OUT_FAMILIES) and rec["seeds"] == list(TRAIN_SEEDS)
     assert rec["scenarios"] == 48 and rec["sessions"] == 96
+
+
+def test_the_shipped_classifier_was_recorded_with_the_recording_controller():
+    """The training sessions are driven by a pinned controller (``recording_controller``), and the
+    shipped ``recorded_with.json`` says which: when ``proposed``'s task-fit gate changed, the
+    unpinned sessions changed with it and ``classifier train`` wrote another file than the shipped
+    one. A change to the recording controller must come with a retrained classifier."""
+    from lfd_ds._io import to_jsonable
+    from lfd_ds.experiments.controllers import controller_config, default_classifier_path
+    from lfd_ds.experiments.detection import RECORDING_TASK_FIT, recording_controller, recording_record
+
+    shipped = json.loads((default_classifier_path().parent / "recorded_with.json").read_text())
+    assert shipped == json.loads(json.dumps(to_jsonable(recording_record())))
+    cfg = recording_controller()
+    assert cfg.name == "proposed" and cfg.detector_kind == "tank" and not cfg.probe
+    assert dict(cfg.task_fit_params) == RECORDING_TASK_FIT
+    # proposed's own gate has moved on since (README, "The task-fit gate's angle")
+    assert dict(controller_config("proposed").task_fit_params) != RECORDING_TASK_FIT

@@ -19,6 +19,7 @@ from lfd_ds.experiments.detection import (
     force_scenarios,
     generate_traces,
     load_logs,
+    recording_record,
     save_logs,
     train_classifier,
 )
@@ -116,6 +117,8 @@ def run(args: argparse.Namespace) -> int:
             traces=given,
         )
         path = clf.save(out / "guidance.json")
+        if given is None:  # what recorded the sessions (logs from elsewhere carry no such record)
+            write_json(out / "recorded_with.json", to_jsonable(recording_record()))
         total = time.perf_counter() - t0
         print(
             f"trained on {report['sessions']} sessions ({report['scenarios']} scenarios x seeds "

@@ -27,7 +27,7 @@ from joblib import Parallel, delayed
 from lfd_ds.data.wrench_logs import load_wrench_log
 from lfd_ds.errors import ConfigError, DataError
 from lfd_ds.experiments.campaign import load_suite, worker_models
-from lfd_ds.experiments.controllers import DETECTOR, controller_config
+from lfd_ds.experiments.controllers import DETECTOR, LEARNED_TASK_FIT, ControllerConfig, controller_config
 from lfd_ds.experiments.report.metrics import contact_mask
 from lfd_ds.experiments.scenarios import Scenario
 from lfd_ds.experiments.session import run_trial
@@ -56,6 +56,8 @@ __all__ = [
     "TRAIN_SEEDS",
     "EVAL_SEEDS",
     "roc_curve",
+    "recording_controller",
+    "recording_record",
 ]
 
 #: Families kept out of training and used to test generalisation.
@@ -64,6 +66,10 @@ HELD_OUT_FAMILIES = ("disturbance: slow wobble",)
 #: ``lfd-ds classifier train`` still writes the shipped file byte for byte); they are scored like
 #: every other family, as families it never saw.
 UNTRAINED_FAMILIES = ("sensor: offset step",)
+#: The task-fit gate's values of the controller that records the labelled sessions (see
+#: :func:`recording_controller`): the earlier values, which ``proposed`` had when the shipped
+#: classifier's data were recorded.
+RECORDING_TASK_FIT = dict(LEARNED_TASK_FIT)
 #: Seeds of the training data and of the evaluation (no campaign reports them).
 TRAIN_SEEDS = (100, 101)
 EVAL_SEEDS = (200, 201)
@@ -74,10 +80,32 @@ CONFIRM_TIMES = (0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.8)
 TANK_TRIGGERS = (0.25, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0)
 
 
+def recording_controller() -> ControllerConfig:
+    """The controller that drives the sessions the classifier is trained and evaluated on.
+
+    ``proposed`` (the tank, no learned gate: the data must not depend on the classifier they
+    train) with the task-fit gate pinned to :data:`RECORDING_TASK_FIT`. Pinned because the data are
+    part of the classifier's recipe: when ``proposed``'s gate later waited for a closer fit, the
+    people of the training sessions pushed longer (13.2 % of the windows a contact instead of
+    10.9 %) and ``lfd-ds classifier train`` silently wrote another file than the shipped one. A
+    change here is a new classifier: retrain, and measure it again.
+    """
+    return controller_config("proposed").replace(task_fit_params=dict(RECORDING_TASK_FIT))
+
+
+def recording_record() -> dict:
+    """The parameters of :func:`recording_controller` (its description left out), as
+    ``lfd-ds classifier train`` writes them beside the classifier (``recorded_with.json``), so a
+    test can tell when the shipped file's data would no longer be recorded the same way."""
+    params = recording_controller().as_dict()
+    params.pop("description", None)
+    return {"controller": params}
+
+
 def _one_trace(sc: Scenario, seed: int, models_dir: str) -> dict:
     models, tasks = worker_models(models_dir)
     trial = draw_trial(sc, seed, tasks)
-    res = run_trial(trial, models, tasks, controller_config("proposed"), seed=seed, reference=False)
+    res = run_trial(trial, models, tasks, recording_controller(), seed=seed, reference=False)
     return {
         "scenario": sc.name,
         "family": sc.family,
@@ -93,7 +121,7 @@ def _one_trace(sc: Scenario, seed: int, models_dir: str) -> dict:
 def generate_traces(
     scenarios: Sequence[Scenario], seeds: Iterable[int], models_dir: str, *, jobs: int | None = None
 ) -> list[dict]:
-    """Run every (scenario, seed) with the proposed controller and keep the detector's inputs."""
+    """Run every (scenario, seed) with :func:`recording_controller` and keep the detector's inputs."""
     seeds = list(seeds)
     work = [(sc, s) for sc in scenarios for s in seeds]
     return list(
