@@ -149,6 +149,27 @@ def test_an_offset_step_reaches_the_trials_faults_and_its_reference_has_none():
     assert not trial.without_faults().has_faults and not sc.sensor.without_faults().has_faults
 
 
+def test_every_sensor_fault_of_the_robot_is_a_scenario_key_with_its_default():
+    """The ``[sensor]`` table and the robot's ``SensorFaults`` cannot drift apart: a fault added
+    to one is a key of the other, with the same default, and it reaches the trial."""
+    import dataclasses
+
+    from lfd_ds.experiments.scenario_tables import SENSOR_FAULT_KEYS, SensorSpec
+    from lfd_ds.robots.faults import SensorFaults
+
+    spec = {f.name: f.default for f in dataclasses.fields(SensorSpec)}
+    robot = {f.name: f.default for f in dataclasses.fields(SensorFaults) if f.name != "seed"}
+    assert set(SENSOR_FAULT_KEYS) == set(robot) and all(spec[k] == robot[k] for k in robot)
+    assert SensorSpec().faults(seed=3) == SensorFaults(seed=3) and not SensorSpec().has_faults
+    # shaping a fault that is off is no fault (it was one for SensorFaults.any)
+    assert not SensorSpec(spike_magnitude=50.0, step_time=1.0).has_faults
+    assert not SensorFaults(spike_magnitude=50.0).any and SensorFaults(nan_rate=0.01).any
+    on = SensorSpec(noise=1.0, bias=(1.0, 0.0, 0.0), spike_rate=0.1, spike_magnitude=50.0)
+    assert on.has_faults and on.faults(seed=2).spike_magnitude == 50.0
+    off = on.without_faults()
+    assert not off.has_faults and off.noise == 1.0 and off.faults() == SensorFaults()
+
+
 def test_a_train_of_impacts_and_each_kind_builds_its_actors():
     sc = Scenario(
         name="kinds",

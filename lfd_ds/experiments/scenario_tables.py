@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 from lfd_ds.actors.person import PROFILES, RELEASES
 from lfd_ds.errors import ConfigError
+from lfd_ds.robots.faults import SensorFaults
 
 __all__ = [
     "GuidanceSpec",
@@ -260,6 +261,13 @@ class DisturbanceSpec:
         return self.start + (self.duration or 0.0) * 2
 
 
+#: The ``[sensor]`` keys that are faults: every field of the robot's ``SensorFaults`` but its seed
+#: (the trial's seed drives them). :class:`SensorSpec` has one field for each; the rest of its
+#: keys are the sensor's nominal noise and zeroing.
+_FAULT_FIELDS = {f.name: f for f in dataclasses.fields(SensorFaults) if f.name != "seed"}
+SENSOR_FAULT_KEYS = tuple(_FAULT_FIELDS)
+
+
 @dataclass(frozen=True)
 class SensorSpec:
     """The wrist F/T reading (``[sensor]``): nominal noise and zeroing, and faults."""
@@ -292,22 +300,18 @@ class SensorSpec:
         set_(self, "drift", w.point("drift", self.drift))
         set_(self, "step", w.point("step", self.step))
 
+    def faults(self, seed: int = 0) -> SensorFaults:
+        """The fault keys as the robot's :class:`~lfd_ds.robots.faults.SensorFaults` (``seed`` drives
+        the random faults)."""
+        return SensorFaults(**{k: getattr(self, k) for k in SENSOR_FAULT_KEYS}, seed=seed)
+
     @property
     def has_faults(self) -> bool:
-        return (
-            any(self.bias)
-            or any(self.drift)
-            or any(self.step)
-            or self.spike_rate > 0
-            or self.nan_rate > 0
-            or self.dropout_rate > 0
-        )
+        return self.faults().any
 
     def without_faults(self) -> SensorSpec:
-        return dataclasses.replace(
-            self, bias=(0.0, 0.0, 0.0), drift=(0.0, 0.0, 0.0), step=(0.0, 0.0, 0.0), spike_rate=0.0,
-            nan_rate=0.0, dropout_rate=0.0,
-        )
+        """Noise and zeroing kept, every fault key at its default (off)."""
+        return dataclasses.replace(self, **{k: f.default for k, f in _FAULT_FIELDS.items()})
 
 
 @dataclass(frozen=True)

@@ -335,17 +335,7 @@ def draw_trial(scenario: Scenario, seed: int | None, tasks: Mapping) -> Trial:
     sensor = FTSensorModel(
         force_noise=s.noise, torque_noise=s.torque_noise, force_bias=s.zeroing, torque_bias=s.torque_zeroing
     )
-    faults = SensorFaults(
-        bias=s.bias,
-        drift=s.drift,
-        step=s.step,
-        step_time=s.step_time,
-        spike_rate=s.spike_rate,
-        spike_magnitude=s.spike_magnitude,
-        nan_rate=s.nan_rate,
-        dropout_rate=s.dropout_rate,
-        seed=0 if seed is None else int(seed),
-    )
+    faults = s.faults(seed=0 if seed is None else int(seed))
     return Trial(
         scenario=scenario,
         seed=None if seed is None else int(seed),

@@ -94,8 +94,9 @@ class SensorFaults:
 
     @property
     def any(self) -> bool:
-        """Whether any fault is on."""
-        return self != SensorFaults(seed=self.seed, step_time=self.step_time)
+        """Whether any fault is on (``spike_magnitude`` and ``step_time`` only shape the faults)."""
+        return (any(self.bias) or any(self.drift) or any(self.step) or self.spike_rate > 0
+                or self.nan_rate > 0 or self.dropout_rate > 0)
 
     def injector(self) -> Callable[[np.ndarray, float], np.ndarray]:
         """A stateful ``inject(wrench, t) -> wrench`` that applies the faults tick by tick."""
