@@ -218,6 +218,32 @@ def test_a_probe_cut_short_by_the_end_of_its_contact_still_comes_home_and_stops(
     assert np.abs(x[-1]).max() < 1e-9 and np.abs(x).max() > 1e-3
 
 
+def _noisy(source, sigma=2.0, seed=4):
+    rng = np.random.default_rng(seed)
+    return lambda t, v: source(t, v) + rng.normal(0.0, sigma, 3)
+
+
+def test_a_noisy_sensor_starts_no_probe_on_its_noise_and_a_hand_on_it_is_still_followed():
+    # 2 N of white noise per axis: the smoothed force exceeds a fixed 1.5 N onset every few
+    # seconds, so probes run on nobody and, rejected twice, keep the contact open for good (the
+    # smoothed noise rarely stays below 0.75 N for 0.6 s): a person who comes later is absorbed
+    quiet = _noisy(lambda t, v: np.zeros(3))
+    _, _, probe, det = _run(quiet, seconds=10.0)
+    assert not det.answers and np.abs(probe).max() == 0.0 and det.state == "idle"
+    assert 0.4 < det.noise < 0.8 and det.onset > PROBE_GATE["onset_force"]   # 2 N -> 0.57 N smoothed
+    _, _, probe_off, det_off = _run(quiet, seconds=10.0, noise_onset=None, noise_off=None)
+    assert len(det_off.answers) >= 1 and np.abs(probe_off).max() > 0.0
+    hand = _hand(max_force=8.0)
+    later = _noisy(lambda t, v: hand(t - 6.0, v) if t >= 6.0 else np.zeros(3))
+    h, _, _, det = _run(later, seconds=9.0)
+    assert det.state == "accepted" and h[int(6.0 / DT):].max() > 0.5
+    h_off, _, _, det_off = _run(later, seconds=9.0, noise_onset=None, noise_off=None)
+    assert det_off.state != "accepted" and h_off.max() <= PROBE_GATE["rearm_h"]   # the person is lost
+    # a quiet sensor keeps the fixed forces (the nominal 0.5 N noise: 0.14 N smoothed)
+    _, _, _, det_nominal = _run(_noisy(lambda t, v: np.zeros(3), sigma=0.5), seconds=3.0)
+    assert det_nominal.onset == PROBE_GATE["onset_force"]
+
+
 def test_h_eff_stays_within_zero_and_the_inner_h_under_fuzzed_forces():
     rng = np.random.default_rng(3)
     det = ProbeGate(_tank())
@@ -241,6 +267,10 @@ def test_h_eff_stays_within_zero_and_the_inner_h_under_fuzzed_forces():
     ({"max_probes": 0}, "max_probes: expected a whole number >= 1 or None (no limit), found 0"),
     ({"max_probes": 1.5}, "max_probes: expected a whole number >= 1 or None"),
     ({"max_probes": True}, "max_probes: expected a whole number >= 1 or None"),
+    ({"noise_onset": None}, "noise_onset and noise_off: expected both None or noise_off below"),
+    ({"noise_off": 5.0}, "noise_onset and noise_off: expected both None or noise_off below"),
+    ({"noise_onset": -1.0}, "noise_onset: expected a positive number or None"),
+    ({"noise_time": 0.0}, "noise_time: expected a positive number"),
 ])
 def test_bad_settings_are_refused_with_what_was_expected(kw, needle):
     with pytest.raises(ConfigError, match=None) as exc:

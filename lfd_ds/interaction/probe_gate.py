@@ -10,7 +10,7 @@ hand answered with 14-60 N s/m, every wobble, shove and offset with at most 6.2)
 the closed loop:
 
 1. **Onset.** When the force the detector sees (low-passed over ``smoothing`` s) exceeds
-   ``onset_force`` and no probe has judged this contact yet, a probe starts along the axis
+   the onset force and no probe has judged this contact yet, a probe starts along the axis
    orthogonal to the force (horizontal when the force is not vertical): a small sinusoidal
    velocity ``amplitude sin(2 pi frequency tau)``, added to the command by the controller
    (:attr:`probe_velocity`), for whole periods: its displacement ``amplitude / (2 pi frequency)
@@ -18,6 +18,15 @@ the closed loop:
    again at the end of every period, so a probe leaves the tool where it found it, even where no
    task pulls it back (holding). (A sine starts smoothly from rest, which a cosine does not: in the
    closed loop a cosine's start made a 400 ms shove answer like a hand.)
+   The onset force is ``onset_force``, or ``noise_onset`` times the smoothed force's noise if
+   that is larger, and a contact ends below ``off_force`` or ``noise_off`` times the noise: the
+   noise per axis is estimated all the time as the mean absolute tick-to-tick change of the force
+   (``E|x_k - x_(k-1)| = 2 sigma / sqrt(pi)`` for white noise, over ``noise_time`` s; samples that
+   repeat exactly, a held or zeroed reading, do not count), which a hand's or a cable's slow
+   force barely changes. A fixed 1.5 N onset sits inside a 2 N sensor's smoothed noise (0.57 N
+   per axis, 0.9 N typical norm): probes ran on nobody, were rejected twice, and the contact could
+   never end, so a person who came later was absorbed as a load (2 N noise family, 4 of 5 fresh
+   seeds). A constant false-alarm rate, as radar detectors keep it.
 2. **Lock-in.** Over ``window`` s the gate regresses the force along the axis and the robot's
    *measured* velocity along it on the probe's sine and cosine, an offset, a linear trend and the
    force along the push (what a slightly tilted axis lets in). The two phasors give the answer
@@ -89,9 +98,18 @@ __all__ = ["ProbeGate", "probe_axis", "lock_in_answer", "PROBE_GATE"]
 #: retry), the window of whole periods (two, against one: one period misjudged hands and once
 #: took an offset step for a hand) and no early verdict (after one period a force step and the
 #: arm's settling answered like a hand) were set later, on seeds 0-2 of 14 scenarios.
+#: The onset and release forces scale with the sensor's noise (``noise_onset``, ``noise_off``: multiples
+#: of the smoothed force's noise; ``noise_time``: the noise estimate's time constant, s); set on
+#: seeds 0-4 (README, "Probing in the closed loop").
 PROBE_GATE = {"amplitude": 0.03, "frequency": 3.0, "window": 0.5, "onset_force": 1.5, "off_force": 0.75,
               "threshold": 10.0, "rearm": 0.6, "retry": 1.5, "gate_time": 0.02, "smoothing": 0.05,
-              "rearm_h": 0.1, "early_factor": None, "max_probes": 2}
+              "rearm_h": 0.1, "early_factor": None, "max_probes": 2, "noise_onset": 4.5, "noise_off": 3.0,
+              "noise_time": 1.0}
+
+#: E|x - y| / sigma for two independent normal samples of deviation sigma: 2 / sqrt(pi)
+_MEAN_ABS_DIFF = 2.0 / math.sqrt(math.pi)
+#: Changed samples before the noise estimate sets the onset and release forces (the fixed ones until then)
+_MIN_NOISE_SAMPLES = 2
 
 #: How many verdicts :attr:`ProbeGate.answers` keeps.
 MAX_ANSWERS = 1000
@@ -166,6 +184,13 @@ class ProbeGate(WrappedDetector):
         it saw in training. No effect on a plain tank. False: the inner gate keeps its own rules.
     hold : bool, default True
         Keep the gate closed while probing (False: the inner detector decides until the verdict).
+    noise_onset, noise_off : float or None
+        The onset and release forces are at least these multiples of the smoothed force's noise
+        (:attr:`noise`), so a noisy sensor neither starts probes on its own noise nor keeps a
+        contact from ever ending (None: the fixed ``onset_force`` and ``off_force``).
+    noise_time : float
+        Time constant (s) of the noise estimate: the mean absolute tick-to-tick change of the
+        force, whose white noise it measures while a hand's or a cable's slow force barely adds to it.
     """
 
     uses_motion = True
@@ -179,12 +204,14 @@ class ProbeGate(WrappedDetector):
                  smoothing: float = PROBE_GATE["smoothing"], rearm_h: float = PROBE_GATE["rearm_h"],
                  early_factor: float | None = PROBE_GATE["early_factor"],
                  max_probes: int | None = PROBE_GATE["max_probes"], trust_answer: bool = True,
-                 hold: bool = True):
+                 hold: bool = True, noise_onset: float | None = PROBE_GATE["noise_onset"],
+                 noise_off: float | None = PROBE_GATE["noise_off"],
+                 noise_time: float = PROBE_GATE["noise_time"]):
         if int(detector.dim) != 3:
             raise ConfigError(f"ProbeGate: expected a 3-D detector, found dimension {detector.dim}")
         for name, v in (("amplitude", amplitude), ("frequency", frequency), ("window", window),
                         ("onset_force", onset_force), ("off_force", off_force), ("threshold", threshold),
-                        ("gate_time", gate_time), ("smoothing", smoothing)):
+                        ("gate_time", gate_time), ("smoothing", smoothing), ("noise_time", noise_time)):
             if not (_is_number(v) and math.isfinite(v) and v > 0):
                 raise ConfigError(f"ProbeGate: {name}: expected a positive number, found {v!r}")
         for name, v in (("rearm", rearm), ("retry", retry)):
@@ -221,7 +248,21 @@ class ProbeGate(WrappedDetector):
                               f"found {max_probes!r}")
         self.max_probes = max_probes
         self.trust_answer = bool(trust_answer)
+        for name, v in (("noise_onset", noise_onset), ("noise_off", noise_off)):
+            if v is not None and not (_is_number(v) and math.isfinite(v) and v > 0):
+                raise ConfigError(f"ProbeGate: {name}: expected a positive number or None, found {v!r}")
+        mixed = (noise_onset is None) != (noise_off is None)
+        if mixed or (noise_onset is not None and noise_off >= noise_onset):
+            raise ConfigError(f"ProbeGate: noise_onset and noise_off: expected both None or noise_off below "
+                              f"noise_onset, found {noise_onset!r} and {noise_off!r}")
+        self.noise_onset = None if noise_onset is None else float(noise_onset)
+        self.noise_off = None if noise_off is None else float(noise_off)
+        self.noise_time = float(noise_time)
+        self._a_noise = -math.expm1(-dt / self.noise_time)
         self._a_lp = -math.expm1(-dt / self.smoothing)
+        # the smoothed force's noise per axis, over the raw force's: a first-order low-pass of factor
+        # a passes sqrt(a / (2 - a)) of white noise
+        self._lp_noise_gain = math.sqrt(self._a_lp / (2.0 - self._a_lp))
         self._a_g = -math.expm1(-dt / self.gate_time)
         # A period of whole ticks, and the window of whole periods: the commanded velocity
         # A sin(omega j dt), j = 1..n, then sums to zero displacement exactly, also when an early
@@ -241,6 +282,10 @@ class ProbeGate(WrappedDetector):
         self.g = 1.0
         self._h = 0.0
         self._f_lp = [0.0, 0.0, 0.0]
+        self._f_prev = None
+        self._abs_diff = 0.0  # mean absolute tick-to-tick change of the force, per axis (N)
+        self._n_diff = 0
+        self._onset, self._off = self.onset_force, self.off_force
         self._quiet = 0.0
         self._since = 0.0  # s in the current state
         self._k = 0  # ticks of the current probe
@@ -321,7 +366,19 @@ class ProbeGate(WrappedDetector):
         lp = [lp[i] + a * (f[i] - lp[i]) for i in range(3)]
         self._f_lp = lp
         mag = math.sqrt(lp[0] * lp[0] + lp[1] * lp[1] + lp[2] * lp[2])
-        self._quiet = self._quiet + dt if mag < self.off_force else 0.0
+        if self.noise_onset is not None:
+            fp = self._f_prev
+            if fp is not None:
+                d = (abs(f[0] - fp[0]) + abs(f[1] - fp[1]) + abs(f[2] - fp[2])) / 3.0
+                if d > 0.0:  # a sample that repeats exactly is a held one (zeroing, dropout), not noise
+                    self._n_diff += 1  # the plain mean until it has noise_time s of samples
+                    self._abs_diff += max(self._a_noise, 1.0 / self._n_diff) * (d - self._abs_diff)
+                    if self._n_diff >= _MIN_NOISE_SAMPLES:  # else one jump (an impact) would set it
+                        lp_noise = self._abs_diff / _MEAN_ABS_DIFF * self._lp_noise_gain
+                        self._onset = max(self.onset_force, self.noise_onset * lp_noise)
+                        self._off = max(self.off_force, self.noise_off * lp_noise)
+            self._f_prev = f
+        self._quiet = self._quiet + dt if mag < self._off else 0.0
         self._since += dt
         state = self.state
         if state != _IDLE and self._quiet >= self.rearm and (state != _REJECTED or h <= self.rearm_h):
@@ -344,9 +401,9 @@ class ProbeGate(WrappedDetector):
                 self._command(dt)
             else:  # the period is over: exactly still
                 self._probe = [0.0, 0.0, 0.0]
-        elif state == _IDLE and mag > self.onset_force:
+        elif state == _IDLE and mag > self._onset:
             self._start_probe()
-        elif (state == _REJECTED and self._since >= self.retry and mag > self.onset_force
+        elif (state == _REJECTED and self._since >= self.retry and mag > self._onset
               and not self.unanswered):
             self._start_probe()
         if self.state == _PROBING:
@@ -376,6 +433,19 @@ class ProbeGate(WrappedDetector):
         self.g = 0.0 if g < 0.0 else (1.0 if g > 1.0 else g)
         self._h = h * self.g
         return self._h
+
+    @property
+    def noise(self) -> float:
+        """The estimated white noise of the smoothed force, per axis (N): the scale of the onset and
+        release forces (``noise_onset``, ``noise_off``); 0 with them off."""
+        if self.noise_onset is None or self._n_diff < _MIN_NOISE_SAMPLES:
+            return 0.0
+        return self._abs_diff / _MEAN_ABS_DIFF * self._lp_noise_gain
+
+    @property
+    def onset(self) -> float:
+        """The onset force in use (N): ``onset_force``, or more on a noisy sensor."""
+        return self._onset
 
     @property
     def probing(self) -> bool:
