@@ -384,3 +384,35 @@ def test_the_shipped_classifier_was_recorded_with_the_recording_controller():
     assert dict(cfg.task_fit_params) == RECORDING_TASK_FIT
     # proposed's own gate has moved on since (README, "The task-fit gate's angle")
     assert dict(controller_config("proposed").task_fit_params) != RECORDING_TASK_FIT
+
+
+def test_the_evaluation_scores_every_family_and_counts_the_untrained_ones_as_held_out():
+    """``classifier eval``'s tables: the accuracy of every tick, per family and in all, with the
+    families never trained on (the held-out one and ``UNTRAINED_FAMILIES``) scored apart."""
+    from lfd_ds.experiments.detection import HELD_OUT_FAMILIES, UNTRAINED_FAMILIES, evaluate_classifier
+
+    rng = np.random.default_rng(9)
+    traces = []
+    for fam, F, contact in (
+        ("people: strong", _push(T=400, force=15.0, start=80), np.arange(400) >= 80),
+        ("disturbance: shoves", np.zeros((400, 3)), np.zeros(400, bool)),
+        (HELD_OUT_FAMILIES[0], _wobble(T=400, amp=8.0, hz=0.4), np.zeros(400, bool)),
+        (UNTRAINED_FAMILIES[0], _push(T=400, force=5.0, start=80, ramp=0.01), np.zeros(400, bool)),
+    ):
+        traces.append({"scenario": fam, "family": fam, "seed": 200, "level": "", "dt": DT,
+                       "force": (F + rng.normal(0, 0.3, F.shape)).astype(np.float32),
+                       "velocity": np.zeros((400, 3), np.float32), "contact": contact})
+    clf = GuidanceClassifier(hidden=4, random_state=0).fit(*_dataset())
+    gate = {"p_on": 0.7, "p_off": 0.3, "rise_time": 0.1, "fall_time": 0.1, "confirm_time": 0.3,
+            "rearm_time": 0.6, "latch_time": 0.1, "close_time": 0.0}
+    ev = evaluate_classifier(clf, traces, tank=TANK, gate=gate, reference_tank=TANK, curve=False)
+    fams = ev["per_family"]
+    assert set(fams) == {t["family"] for t in traces} and ev["sessions"] == 4
+    assert [f for f, v in fams.items() if v["held_out"]] == [HELD_OUT_FAMILIES[0], UNTRAINED_FAMILIES[0]]
+    assert ev["held_out_families"] == [HELD_OUT_FAMILIES[0], UNTRAINED_FAMILIES[0]]
+    for k, c in ev["confusion"].items():
+        assert sum(c.values()) == 1600 and 0.0 <= ev["accuracy"][k] <= 1.0
+    held = [fams[f] for f in ev["held_out_families"]]
+    for k in ("learned", "classifier", "tank"):
+        want = sum(f[f"{k}_correct"] for f in held) / sum(f["windows"] for f in held)
+        assert ev["held_out_accuracy"][k] == pytest.approx(want, abs=1e-4)

@@ -452,7 +452,9 @@ def evaluate_classifier(
 ) -> dict:
     """Window accuracy per family (the learned detector ``h_eff >= 0.5``, the classifier alone
     ``p >= 0.5``, the tank alone ``h >= 0.5``), the confusion tables, ROC curves, detection delays,
-    false detections per family, and the trade-off curve of both detectors."""
+    false detections per family, and the trade-off curve of both detectors. The held-out
+    families are ``held_out`` and :data:`UNTRAINED_FAMILIES`: neither was trained on."""
+    held_out = tuple(held_out) + tuple(f for f in UNTRAINED_FAMILIES if f not in held_out)
     outs = detector_outputs(clf, traces, tank=tank, gate=gate, reference_tank=reference_tank)
     per_family: dict = {}
     confusion = {k: {"tp": 0, "fp": 0, "tn": 0, "fn": 0} for k in ("learned", "classifier", "tank")}
