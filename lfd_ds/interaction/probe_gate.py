@@ -285,6 +285,7 @@ class ProbeGate(WrappedDetector):
         self._f_prev = None
         self._abs_diff = 0.0  # mean absolute tick-to-tick change of the force, per axis (N)
         self._n_diff = 0
+        self._lp_noise = 0.0  # the smoothed force's noise per axis (N), once _MIN_NOISE_SAMPLES are in
         self._onset, self._off = self.onset_force, self.off_force
         self._quiet = 0.0
         self._since = 0.0  # s in the current state
@@ -374,9 +375,9 @@ class ProbeGate(WrappedDetector):
                     self._n_diff += 1  # the plain mean until it has noise_time s of samples
                     self._abs_diff += max(self._a_noise, 1.0 / self._n_diff) * (d - self._abs_diff)
                     if self._n_diff >= _MIN_NOISE_SAMPLES:  # else one jump (an impact) would set it
-                        lp_noise = self._abs_diff / _MEAN_ABS_DIFF * self._lp_noise_gain
-                        self._onset = max(self.onset_force, self.noise_onset * lp_noise)
-                        self._off = max(self.off_force, self.noise_off * lp_noise)
+                        self._lp_noise = self._abs_diff / _MEAN_ABS_DIFF * self._lp_noise_gain
+                        self._onset = max(self.onset_force, self.noise_onset * self._lp_noise)
+                        self._off = max(self.off_force, self.noise_off * self._lp_noise)
             self._f_prev = f
         self._quiet = self._quiet + dt if mag < self._off else 0.0
         self._since += dt
@@ -438,9 +439,7 @@ class ProbeGate(WrappedDetector):
     def noise(self) -> float:
         """The estimated white noise of the smoothed force, per axis (N): the scale of the onset and
         release forces (``noise_onset``, ``noise_off``); 0 with them off."""
-        if self.noise_onset is None or self._n_diff < _MIN_NOISE_SAMPLES:
-            return 0.0
-        return self._abs_diff / _MEAN_ABS_DIFF * self._lp_noise_gain
+        return self._lp_noise
 
     @property
     def onset(self) -> float:
