@@ -128,11 +128,41 @@ def test_a_task_that_stops_explaining_is_offered_anew():
     np.testing.assert_allclose(out[1], 0.45 * 0.2)            # offered, not the full field
 
 
+def test_an_offer_that_lasts_offer_time_commits_while_the_hand_is_on():
+    def run(**kwargs):
+        g = _gate(assist=0.45, **kwargs)
+        t_commit = t_offer = None
+        x = np.zeros(2)
+        for k in range(int(round(1.5 / DT))):                  # rides along b, pushing, never lets go
+            g.step(x, np.array([0.0, 0.15]), DT, h=0.9, force=np.array([0.0, 5.0]))
+            x = x + np.array([0.0, 0.15]) * DT
+            if g.offering and t_offer is None:
+                t_offer = (k + 1) * DT
+            if g.committed and t_commit is None:
+                t_commit = (k + 1) * DT
+        return g, t_commit, t_offer
+    g, t_commit, t_offer = run(offer_time=0.4)
+    assert g.committed and g.active_task == "b"
+    assert t_offer is not None and abs(t_commit - t_offer - 0.4) <= 2 * DT  # offered 0.4 s, then committed
+    g, t_commit, _ = run()                                      # offer_time None: only the let-go commits
+    assert g.offering and t_commit is None and g.active_task == "null"
+
+
+def test_an_offer_held_back_at_offer_time_is_not_committed_to():
+    g = _gate(assist=0.45, offer_time=0.4)
+    _, x = _drive(g, [0.0, 0.15], [0.0, 5.0], 0.9, 0.5)       # b explains it: offered
+    assert g.offering
+    _, x = _drive(g, [0.0, 0.15], [0.0, -3.0], 0.9, 0.45, x)  # ... but the hand brakes it when it is due
+    assert g.offering and not g.committed and g.active_task == "null"
+
+
 def test_bad_parameters():
     with pytest.raises(ConfigError):
         TaskFitGate(TaskAdaptation({"a": LinearDS(-1.0)}), fit_angle=95.0)
     with pytest.raises(ConfigError):
         TaskFitGate(TaskAdaptation({"a": LinearDS(-1.0)}), h_guided=0.6, h_passive=0.5)
+    with pytest.raises(ConfigError, match="offer_time"):
+        TaskFitGate(TaskAdaptation({"a": LinearDS(-1.0)}), assist=0.45, offer_time=-1.0)
     with pytest.raises(ConfigError):
         TaskFitGate(object())
     with pytest.raises(ConfigError, match="assist"):

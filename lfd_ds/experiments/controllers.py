@@ -180,7 +180,7 @@ ROTATION = {"detector_mass": 1.0, "detector_damping": 2.0, "detector_max_acceler
             "max_velocity": 1.0, "ds_gain": 10.0 / 15.0, "ds_max_speed": 0.5, "max_angular_speed": 1.0}
 DETECTOR_KINDS = ("tank", "learned")
 #: The task-fit gate's arguments a configuration (or a scenario's ``[control]``) may set.
-TASK_FIT_PARAMS = ("fit_angle", "window", "evidence", "oppose_window")
+TASK_FIT_PARAMS = ("fit_angle", "window", "evidence", "oppose_window", "offer_time")
 #: The tank under the learned gate: more sensitive than A.6's (the gate rejects what it lets through);
 #: chosen by ``lfd-ds tune`` on training logs (see the README).
 LEARNED_TANK = {**DETECTOR, "tank_size": 1.0, "trigger": 0.5, "dissipation": 1.5}

@@ -438,6 +438,9 @@ class ControlSpec:
     fit_oppose_window : float or None
         The time constant of the gate's average of the opposing force (s, >= 0; ``oppose_window``);
         None: the gate's own (``fit_window``).
+    fit_offer_time : float or None
+        With ``commit = "let-go"``: the longest offer (s, >= 0) before the gate commits while the
+        hand is still on (``offer_time``); None: only the let-go commits.
     probe : bool or None
         Whether the guarded controllers (``proposed``, ``proposed-learned``; not ``paper``) probe
         every contact and follow it only when the force answers
@@ -453,10 +456,12 @@ class ControlSpec:
     fit_window: float | None = None
     fit_evidence: float | None = None
     fit_oppose_window: float | None = None
+    fit_offer_time: float | None = None
     probe: bool | None = None
 
     #: keys left out of :meth:`Scenario.as_dict` at their default (None)
-    OPTIONAL = ("commit", "fit_angle", "fit_window", "fit_evidence", "fit_oppose_window", "probe")
+    OPTIONAL = ("commit", "fit_angle", "fit_window", "fit_evidence", "fit_oppose_window", "fit_offer_time",
+                "probe")
 
     @classmethod
     def from_dict(cls, data, where: str = "control") -> ControlSpec:
@@ -475,7 +480,7 @@ class ControlSpec:
             if angle >= 90.0:
                 raise w.fail("fit_angle", "an angle in (0, 90) degrees", self.fit_angle)
             object.__setattr__(self, "fit_angle", angle)
-        for key in ("fit_window", "fit_evidence", "fit_oppose_window"):
+        for key in ("fit_window", "fit_evidence", "fit_oppose_window", "fit_offer_time"):
             if getattr(self, key) is not None:
                 object.__setattr__(self, key, w.number(key, getattr(self, key), low=0.0))
         if self.probe is not None and not isinstance(self.probe, bool):
@@ -485,7 +490,7 @@ class ControlSpec:
     def task_fit(self) -> dict:
         """The :class:`~lfd_ds.interaction.task_fit.TaskFitGate` arguments the file sets."""
         names = (("fit_angle", "fit_angle"), ("fit_window", "window"), ("fit_evidence", "evidence"),
-                 ("fit_oppose_window", "oppose_window"))
+                 ("fit_oppose_window", "oppose_window"), ("fit_offer_time", "offer_time"))
         return {arg: getattr(self, key) for key, arg in names if getattr(self, key) is not None}
 
     @property

@@ -120,6 +120,10 @@ class TaskFitGate:
     commit_oppose : float
         A light force that holds the offered field back by more than this (N) declines the task
         instead of committing to it.
+    offer_time : float or None
+        Longest offer (s, with ``assist < 1``): a task offered this long, whose field the force
+        does not hold back by more than ``commit_oppose``, is committed to while the hand is still
+        on. None (default): only the let-go commits.
     """
 
     #: The controller passes h and the force to :meth:`step`.
@@ -143,6 +147,7 @@ class TaskFitGate:
         release_window: float = 0.1,
         commit_oppose: float = 0.5,
         oppose_window: float | None = None,
+        offer_time: float | None = None,
     ):
         if not isinstance(adaptation, TaskAdaptation):
             raise ConfigError(f"adaptation: expected a TaskAdaptation, found {type(adaptation).__name__}")
@@ -162,6 +167,7 @@ class TaskFitGate:
             ("release_window", release_window),
             ("commit_oppose", commit_oppose),
             ("oppose_window", window if oppose_window is None else oppose_window),
+            ("offer_time", 0.0 if offer_time is None else offer_time),
         ):
             if not (math.isfinite(v) and v >= 0):
                 raise ConfigError(f"{name}: expected a number >= 0, found {v!r}")
@@ -173,6 +179,7 @@ class TaskFitGate:
         self.release_time = float(release_time)
         self.release_window = float(release_window)
         self.commit_oppose = float(commit_oppose)
+        self.offer_time = None if offer_time is None else float(offer_time)
         self._rel_dt = math.nan
         self._rel_alpha = 1.0
         self.h_guided = float(h_guided)
@@ -203,6 +210,7 @@ class TaskFitGate:
         self._F_lp: list[float] = []
         self._along = 0.0
         self._light = 0.0
+        self._offered = 0.0
         self.holding = self.adaptation.winner == 0
         self._out = [0.0] * (self.adaptation.dim or 0)
         return self
@@ -287,6 +295,7 @@ class TaskFitGate:
             self.committed = False
             self._winner = -1
             self._light = 0.0
+            self._offered = 0.0
             self._F_lp = []                  # the low-pass starts at this guidance's first sample
             self._f_lp = self.release_force  # the hand is on: no let-go until the force says so
             self._along = 0.0
@@ -307,6 +316,7 @@ class TaskFitGate:
                 self._cos, self._oppose, self._seen = 0.0, 0.0, 0.0
                 self._winner = w
                 self.committed = False
+                self._offered = 0.0
             if fl is not None:
                 if self.assist < 1.0:  # the let-go test (commit = "let-go" only)
                     self._lowpass_force(fl, ad._F[w] if w != 0 else None, dt)
@@ -324,6 +334,10 @@ class TaskFitGate:
                     self.committed = True
                 elif not self.committed:
                     self._light = self._light + dt if self._f_lp < self.release_force else 0.0
+                    self._offered += dt
+                    if (self.offer_time is not None and self._offered >= self.offer_time
+                            and self._along >= -self.commit_oppose):
+                        self.committed = True     # offered long enough, and not held back
                 if not self.committed and self._light >= self.release_time:
                     if self._along >= -self.commit_oppose:  # let go: the offer carries on alone
                         self.committed = True
@@ -331,8 +345,10 @@ class TaskFitGate:
                         self._cos, self._oppose, self._seen = 0.0, 0.0, 0.0
                         self.explained = False
                         self._light = 0.0
+                        self._offered = 0.0
             else:
                 self._light = 0.0
+                self._offered = 0.0
                 self.committed = False    # a task that explains it again is offered anew
         if not (self.gate_open and not self.holding):
             out = [0.0] * len(xt)
