@@ -51,6 +51,7 @@ def _scenario(**kw) -> Scenario:
         ({"control": {"fit_window": -0.1}}, "key 'fit_window': expected a number >= 0, found -0.1"),
         ({"control": {"fit_evidence": "long"}}, "key 'fit_evidence': expected a number >= 0, found 'long'"),
         ({"control": {"fit_oppose_window": -1}}, "key 'fit_oppose_window': expected a number >= 0, found -1"),
+        ({"control": {"fit_offer_time": -0.5}}, "key 'fit_offer_time': expected a number >= 0, found -0.5"),
     ],
 )
 def test_bad_values_give_one_line_naming_key_expected_and_found(kw, needle):
@@ -230,6 +231,11 @@ def test_the_task_fit_keys_reach_the_gate_and_a_suite_can_set_them(tmp_path):
                        ControlSpec.from_dict({"fit_angle": 20.0, "fit_oppose_window": 0.25}))
     assert ow.task_fit_params == {"fit_angle": 20.0, "window": 0.25, "evidence": 0.2, "oppose_window": 0.25}
     assert make_task(ow, tasks, initial=sc.task).oppose_window == 0.25
+    offer = apply_control(controller_config("proposed"),
+                          ControlSpec.from_dict({"commit": "let-go", "fit_offer_time": 0.5}))
+    gate = make_task(offer, tasks, initial=sc.task)
+    assert (gate.assist, gate.offer_time) == (0.45, 0.5) and offer.task_fit_params == {"offer_time": 0.5}
+    assert make_task(controller_config("proposed"), tasks, initial=sc.task).offer_time is None
     learned = make_task(controller_config("proposed-learned"), tasks, initial=sc.task)
     assert math.isclose(learned.cos_fit, math.cos(math.radians(25.0)))      # LEARNED_TASK_FIT
     assert (learned.window, learned.evidence) == (0.25, 0.2)

@@ -66,6 +66,9 @@ one line naming the file, the key, what was expected and what was found)::
     fit_evidence = 0.3               # this time constant (s), over at least this much pushing (s);
                                      # default: the gate's own (these values)
     fit_oppose_window = 0.5          # ... and the opposing force's average (s; default fit_window)
+    fit_offer_time = 0.5             # with commit = "let-go": commit after offering this long (s)
+                                     # while the hand is on, unless it holds the offer back
+                                     # (default: none, only the let-go commits)
     probe = false                    # true: the guarded controllers probe every contact with a
                                      # 3.2 mm out-and-back motion, follow it only if the force answers
                                      # (interaction/probe_gate.py; force scenarios only)
