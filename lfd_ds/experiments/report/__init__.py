@@ -1,6 +1,7 @@
 """What is reported about a session, each a function of its :class:`~lfd_ds.experiments.result.SessionResult`.
 
-* :mod:`~lfd_ds.experiments.report.metrics`: the metrics and targets (typed dataclasses);
+* :mod:`~lfd_ds.experiments.report.metrics`: the metrics and targets, defined once;
+* :mod:`~lfd_ds.experiments.report.records`: the typed dataclasses they return;
 * :mod:`~lfd_ds.experiments.report.figures`: the Fig. 13-like time series and the 3-D path;
 * :mod:`~lfd_ds.experiments.report.animation`: the GIF / MP4 (needs the ``sim`` extra);
 * :mod:`~lfd_ds.experiments.report.tables`: the comparison table of controllers.
