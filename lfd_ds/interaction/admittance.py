@@ -25,9 +25,10 @@ from collections.abc import Callable, Sequence
 import numpy as np
 import numpy.typing as npt
 
+from lfd_ds._checks import positive as _positive
 from lfd_ds.errors import ConfigError, DataError
 from lfd_ds.interaction._tank import clamp_norm, mass_damper_step
-from lfd_ds.interaction.detector import _diagonal, _dims_of, _positive, check_euler_stable
+from lfd_ds.interaction.detector import _diagonal, _dims_of, check_euler_stable
 
 __all__ = ["Admittance", "admittance_step", "min_compliance"]
 

@@ -11,11 +11,11 @@ import math
 import numpy as np
 import numpy.typing as npt
 
+from lfd_ds._checks import positive as _positive
 from lfd_ds.errors import ConfigError, DataError
 from lfd_ds.interaction import _tank
 from lfd_ds.interaction.admittance import Admittance
 from lfd_ds.interaction.controller import MotionComplianceController, _list
-from lfd_ds.interaction.detector import _positive
 
 __all__ = ["LowPassFilter", "FixedAdmittance"]
 

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
+from lfd_ds._checks import positive as _positive
 from lfd_ds.errors import ConfigError, DataError
 from lfd_ds.interaction import _tank
 
@@ -44,18 +45,6 @@ def _diagonal(name: str, value, dim: int | None, positive: bool) -> list[float]:
     if not positive and np.any(arr < 0):
         raise ConfigError(f"{name}: expected non-negative values, found {arr.tolist()}")
     return [float(a) for a in arr]
-
-
-def _positive(name: str, value, allow_none: bool = False) -> float | None:
-    if value is None and allow_none:
-        return None
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ConfigError(f"{name}: expected a positive number, found {value!r}") from None
-    if not (math.isfinite(v) and v > 0):
-        raise ConfigError(f"{name}: expected a positive finite number, found {value!r}")
-    return v
 
 
 def _dims_of(mass, damping) -> int | None:

@@ -32,9 +32,10 @@ import math
 import numpy as np
 import numpy.typing as npt
 
+from lfd_ds._checks import positive as _positive
 from lfd_ds.errors import ConfigError, DataError
 from lfd_ds.interaction import _tank
-from lfd_ds.interaction.detector import _diagonal, _positive, check_euler_stable
+from lfd_ds.interaction.detector import _diagonal, check_euler_stable
 
 __all__ = ["WrenchDetector"]
 

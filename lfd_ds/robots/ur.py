@@ -67,6 +67,7 @@ from collections.abc import Callable
 import numpy as np
 import numpy.typing as npt
 
+from lfd_ds._checks import positive
 from lfd_ds.errors import ConfigError, DataError, RobotError
 from lfd_ds.interaction.limits import CommandLimits, limit_command
 from lfd_ds.robots.base import Observation, RobotStatus
@@ -113,11 +114,7 @@ def _seconds(t) -> float:
 
 
 def _positive(name: str, value, *, allow_zero: bool = False) -> float:
-    ok = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
-    if not ok or value < 0 or (value == 0 and not allow_zero):
-        need = ">= 0" if allow_zero else "> 0"
-        raise ConfigError(f"URRobot.{name}: expected a finite number {need}, found {value!r}")
-    return float(value)
+    return positive(f"URRobot.{name}", value, allow_zero=allow_zero)
 
 
 def _shutdown(control, receive, deceleration: float, errors: list[str]) -> None:
