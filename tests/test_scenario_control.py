@@ -174,7 +174,7 @@ def test_commit_let_go_reaches_the_task_fit_gate_and_a_suite_can_set_it(tmp_path
     import sys
     from pathlib import Path
 
-    from lfd_ds.experiments.controllers import LET_GO_ASSIST
+    from lfd_ds.experiments.controllers import LET_GO_ASSIST, OFFER_TIME
     from lfd_ds.experiments.scenarios import load_scenario as load
     from lfd_ds.interaction.task_fit import TaskFitGate
 
@@ -192,8 +192,12 @@ def test_commit_let_go_reaches_the_task_fit_gate_and_a_suite_can_set_it(tmp_path
     assert cfg.commit == "let-go" and "let-go" in cfg.description
     tasks = {n: (lambda x: -x) for n in sc.named_tasks}
     gate = make_task(cfg, tasks, initial=sc.task)
-    assert isinstance(gate, TaskFitGate) and gate.assist == LET_GO_ASSIST
-    assert make_task(controller_config("proposed"), tasks, initial=sc.task).assist == 1.0
+    assert isinstance(gate, TaskFitGate) and gate.assist == LET_GO_ASSIST and gate.offer_time is None
+    default_gate = make_task(controller_config("proposed"), tasks, initial=sc.task)   # commit = "offer"
+    assert (default_gate.assist, default_gate.offer_time) == (LET_GO_ASSIST, OFFER_TIME)
+    explained = apply_control(controller_config("proposed"), ControlSpec.from_dict({"commit": "explained"}))
+    assert make_task(explained, tasks, initial=sc.task).assist == 1.0          # commit at once
+    assert make_task(controller_config("proposed-learned"), tasks, initial=sc.task).assist == 1.0
     assert apply_control(controller_config("paper"), sc.control).commit == "explained"  # no gate there
     with pytest.raises(ConfigError, match="commit"):
         ControlSpec.from_dict({"commit": "later"})
@@ -235,7 +239,8 @@ def test_the_task_fit_keys_reach_the_gate_and_a_suite_can_set_them(tmp_path):
                           ControlSpec.from_dict({"commit": "let-go", "fit_offer_time": 0.5}))
     gate = make_task(offer, tasks, initial=sc.task)
     assert (gate.assist, gate.offer_time) == (0.45, 0.5) and offer.task_fit_params == {"offer_time": 0.5}
-    assert make_task(controller_config("proposed"), tasks, initial=sc.task).offer_time is None
+    assert make_task(controller_config("proposed"), tasks, initial=sc.task).offer_time == 0.4  # "offer"
+    assert make_task(controller_config("proposed-learned"), tasks, initial=sc.task).offer_time is None
     learned = make_task(controller_config("proposed-learned"), tasks, initial=sc.task)
     assert math.isclose(learned.cos_fit, math.cos(math.radians(25.0)))      # LEARNED_TASK_FIT
     assert (learned.window, learned.evidence) == (0.25, 0.2)

@@ -115,3 +115,13 @@ def test_the_probing_gate_turns_an_offset_step_into_bias_not_motion(task_models)
     assert on.bias[-1][1] - on.reference.bias[-1][1] == pytest.approx(-5.0, abs=0.3)
     off = _run(task_models, sc, reference=False).metrics
     assert off.false_detections >= 1
+
+
+def test_an_offered_task_is_not_switched_to_on_the_way_to_a_point_before_it(task_models):
+    # "left, mid-height": the path's last part runs along reach-left's field, and the person stops
+    # short of its attractor; committing at once, the robot switches to reach-left on the way
+    sc = load_scenario("scenarios/suites/default/people-offtask-left-mid-height.toml")
+    on = _run(task_models, sc, reference=False).metrics                    # commit = "offer"
+    assert on.wrong_switches == [0] and on.recognized == [] and on.goal_error_m[0] <= 0.02
+    off = _run(task_models, sc, PROPOSED.replace(commit="explained"), reference=False).metrics
+    assert off.wrong_switches[0] >= 1 and off.recognized == ["reach-left"]

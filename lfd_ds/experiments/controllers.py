@@ -158,7 +158,8 @@ ADMITTANCE = {"mass": 6.0, "damping": 60.0, "max_acceleration": 1.0, "max_veloci
 #: Controllers :func:`make_controller` knows: name -> description.
 CONTROLLERS = {
     "proposed": "the paper's method (detector + admittance M 6, D 60 + task adaptation, eq. 12) with the "
-                "robustness guards: spike filter, bias estimate, task-fit gate, matching law, command limits",
+                "robustness guards: spike filter, bias estimate, task-fit gate (a task is offered 0.4 s "
+                "before it is committed to), matching law, command limits",
     "proposed-learned": "the proposed controller with the learned guidance gate on a more sensitive tank "
                         "(h_eff = h p(guidance), lfd_ds.interaction.learned_detector)",
     "paper": "the paper's method as published: detector + admittance (M 6, D 60) + task adaptation, "
@@ -171,6 +172,9 @@ KINDS = ("detector", "fixed-admittance", "fixed-impedance")
 #: Share of an explained task's field the gate offers before the let-go with ``commit = "let-go"``
 #: (below 0.5, so the largest belief stays the null DS until the robot commits).
 LET_GO_ASSIST = 0.45
+#: Longest offer with ``commit = "offer"`` (s): the task is committed to after it even if the hand is
+#: still on, unless the hand holds it back (chosen on seeds 0-4; README, "Offering a task first").
+OFFER_TIME = 0.4
 #: The rotational half of ``wrench = "full"`` (see the module docstring): the detector's virtual
 #: inertia (kg m^2) and damping (N m s/rad) of A.6 eq. 48 with their limits (rad/s^2, rad/s) and the
 #: torque range (N m); the arm admittance's rotational part of eq. 47 (kg m^2, N m s/rad, rad/s);
@@ -232,9 +236,11 @@ class ControllerConfig:
     spike_filter, bias_estimate, task_fit : bool
         The guards (module docstring).
     adaptation_law : {"authors", "matching"}
-    commit : {"explained", "let-go"}
-        When the task-fit gate commits to a task that explains the guidance: at once (default), or
-        only at the let-go, offering :data:`LET_GO_ASSIST` of its field until then
+    commit : {"explained", "offer", "let-go"}
+        When the task-fit gate commits to a task that explains the guidance: at once
+        ("explained", the default of the class), after offering :data:`LET_GO_ASSIST` of its
+        field for :data:`OFFER_TIME` or at the let-go, whichever comes first ("offer", the
+        ``proposed`` controller's), or only at the let-go ("let-go")
         (:mod:`lfd_ds.interaction.task_fit`).
     probe : bool
         Probe every contact and follow it only when the force answers the motion
@@ -393,7 +399,7 @@ def controller_config(name: str, adaptation_gain: float | None = None) -> Contro
         common["adaptation_gain"] = PROPOSED_GAIN if adaptation_gain is None else float(adaptation_gain)
         return ControllerConfig(kind="detector", detector=LEARNED_TANK if learned else DETECTOR,
                                 admittance=ADMITTANCE, max_speed=0.5, spike_filter=True, bias_estimate=True,
-                                task_fit=True,
+                                task_fit=True, commit="explained" if learned else "offer",
                                 adaptation_law="matching",
                                 limits=CommandLimits(max_speed=0.5, max_acceleration=2.0), **common)
     if name == "paper":
@@ -489,6 +495,12 @@ def apply_control(config: ControllerConfig, control) -> ControllerConfig:
         changes["commit"] = control.commit
         if control.commit == "let-go":
             changes["description"] = f"{config.description}; commits to a task at the let-go"
+        elif control.commit == "offer":
+            changes["description"] = (f"{config.description}; commits to a task after a {OFFER_TIME:g} s "
+                                      f"offer or at the let-go")
+        else:
+            changes["description"] = (f"{config.description}; commits to a task as soon as it explains "
+                                      f"the guidance")
     # like the task-fit keys, only for the guarded controllers: --controller paper stays as published
     if (control.probe is not None and config.kind == "detector" and config.spike_filter
             and control.wrench == "force" and control.probe != config.probe):
@@ -520,8 +532,10 @@ def make_task(config: ControllerConfig, tasks, *, initial: str) -> TaskAdaptatio
                                 law=config.adaptation_law)
     if not config.task_fit:
         return adaptation
-    return TaskFitGate(adaptation, assist=LET_GO_ASSIST if config.commit == "let-go" else 1.0,
-                       **config.task_fit_params)
+    params = dict(config.task_fit_params)
+    if config.commit == "offer":
+        params.setdefault("offer_time", OFFER_TIME)
+    return TaskFitGate(adaptation, assist=1.0 if config.commit == "explained" else LET_GO_ASSIST, **params)
 
 
 def make_controller(config: ControllerConfig | str, task, dt: float, *, workspace=None):

@@ -84,13 +84,15 @@ def recording_controller() -> ControllerConfig:
     """The controller that drives the sessions the classifier is trained and evaluated on.
 
     ``proposed`` (the tank, no learned gate: the data must not depend on the classifier they
-    train) with the task-fit gate pinned to :data:`RECORDING_TASK_FIT`. Pinned because the data are
-    part of the classifier's recipe: when ``proposed``'s gate later waited for a closer fit, the
-    people of the training sessions pushed longer (13.2 % of the windows a contact instead of
-    10.9 %) and ``lfd-ds classifier train`` silently wrote another file than the shipped one. A
-    change here is a new classifier: retrain, and measure it again.
+    train) with the task-fit gate pinned to :data:`RECORDING_TASK_FIT`, committing as soon as a
+    task explains the guidance (``commit = "explained"``, as when the data were first recorded).
+    Pinned because the data are part of the classifier's recipe: when ``proposed``'s gate later
+    waited for a closer fit, the people of the training sessions pushed longer (13.2 % of the
+    windows a contact instead of 10.9 %) and ``lfd-ds classifier train`` silently wrote another
+    file than the shipped one. A change here is a new classifier: retrain, and measure it again.
     """
-    return controller_config("proposed").replace(task_fit_params=dict(RECORDING_TASK_FIT))
+    return controller_config("proposed").replace(task_fit_params=dict(RECORDING_TASK_FIT),
+                                                 commit="explained")
 
 
 def recording_record() -> dict:

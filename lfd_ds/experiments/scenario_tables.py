@@ -45,7 +45,7 @@ COMPOSITIONS = ("additive", "scaled")
 #: ``[control] wrench``: the force alone, or force and torque.
 WRENCHES = ("force", "full")
 #: ``[control] commit``: when the task-fit gate commits to an explained task.
-COMMITS = ("explained", "let-go")
+COMMITS = ("explained", "offer", "let-go")
 _DEFAULT_DURATION = {"impact": 0.015, "shove": 0.3}
 _DEFAULT_FREQUENCY = {"vibration": 15.0, "wobble": 0.5, "noise": 10.0}
 
@@ -428,8 +428,8 @@ class ControlSpec:
         Eq. 12 or eq. 1; None: the controller's own.
     wrench : {"force", "full"}
         Detection and admittance on the force (default) or on force and torque.
-    commit : {"explained", "let-go"} or None
-        When the task-fit gate commits; None: the controller's own ("explained").
+    commit : {"explained", "offer", "let-go"} or None
+        When the task-fit gate commits; None: the controller's own (``proposed``: "offer").
     fit_angle, fit_window, fit_evidence : float or None
         The task-fit gate's largest angle between the guided motion and the task's field
         (degrees, in (0, 90)), the time constant of its average (s, >= 0) and the least evidence
@@ -439,8 +439,9 @@ class ControlSpec:
         The time constant of the gate's average of the opposing force (s, >= 0; ``oppose_window``);
         None: the gate's own (``fit_window``).
     fit_offer_time : float or None
-        With ``commit = "let-go"``: the longest offer (s, >= 0) before the gate commits while the
-        hand is still on (``offer_time``); None: only the let-go commits.
+        With ``commit = "offer"`` or ``"let-go"``: the longest offer (s, >= 0) before the gate
+        commits while the hand is still on (``offer_time``); None: the commit mode's own (0.4 s
+        for "offer"; none for "let-go", where only the let-go commits).
     probe : bool or None
         Whether the guarded controllers (``proposed``, ``proposed-learned``; not ``paper``) probe
         every contact and follow it only when the force answers

@@ -57,18 +57,19 @@ one line naming the file, the key, what was expected and what was found)::
     wrench = "force"                 # "force" (default): detection and admittance on the force, the
                                      # orientation held; "full": on force and torque (6-D), a
                                      # rotational admittance and an orientation DS
-    commit = "explained"             # the task-fit gate (guarded controllers) commits to a task
-                                     # that explains the guidance at once ("explained", default) or
-                                     # only at the let-go, offering 45 % of its field until then
+    commit = "offer"                 # the task-fit gate (guarded controllers) commits to a task
+                                     # that explains the guidance after offering 45 % of its field
+                                     # for 0.4 s or at the let-go ("offer", proposed's default), at
+                                     # once ("explained"; proposed-learned's) or only at the let-go
                                      # ("let-go")
     fit_angle = 20.0                 # the task-fit gate: a task explains a guidance when the motion
     fit_window = 0.5                 # stays within fit_angle degrees of its field, averaged with
     fit_evidence = 0.3               # this time constant (s), over at least this much pushing (s);
                                      # default: the gate's own (these values)
     fit_oppose_window = 0.5          # ... and the opposing force's average (s; default fit_window)
-    fit_offer_time = 0.5             # with commit = "let-go": commit after offering this long (s)
+    fit_offer_time = 0.4             # with "offer" or "let-go": commit after offering this long (s)
                                      # while the hand is on, unless it holds the offer back
-                                     # (default: none, only the let-go commits)
+                                     # (default: 0.4 s with "offer", none with "let-go")
     probe = false                    # true: the guarded controllers probe every contact with a
                                      # 3.2 mm out-and-back motion, follow it only if the force answers
                                      # (interaction/probe_gate.py; force scenarios only)

@@ -30,13 +30,17 @@ adds the missing case:
   velocity is zero and the robot follows the admittance alone. Below ``h_passive`` the robot keeps
   its task as in the paper, so the person pushes against it and the tank fills as fast as it does
   without the gate.
-* **Offer, then commit at the let-go** (``assist < 1``; off by default; ``commit = "let-go"`` in
-  a scenario's ``[control]``). While the person still holds the tool, an explained task is only
+* **Offer, then commit** (``assist < 1``; off in this class by default; the ``proposed``
+  controller's ``commit = "offer"``, or ``"let-go"``, in a scenario's ``[control]``). While the
+  person still holds the tool, an explained task is only
   *offered*: the task velocity is ``assist`` (0.45 there) times the adaptation's
   ``sum_i b_i f_i(x)``, and the effective beliefs are ``assist`` on the task and the rest on the
   null DS, so the robot helps the person along the task but stays, by its largest belief, a
   follower. It *commits* (the full field, the task's belief 1) when the hand lets go while the
-  task still explains the guidance: the norm of the force vector, low-passed with time constant
+  task still explains the guidance, or, with ``offer_time`` (0.4 s in ``"offer"``), once the
+  task has been offered that long while the hand does not hold it back (the low-passed force's
+  component along the field not below ``-commit_oppose``). The let-go: the norm of the force
+  vector, low-passed with time constant
   ``release_window`` (0.1 s, so the sensor's noise averages out), stays below ``release_force``
   (1.5 N) for ``release_time`` (0.2 s), or h falls below ``h_guided``; in both cases only if the
   low-passed force's component along the field is not below ``-commit_oppose`` (0.5 N). A light
@@ -52,9 +56,11 @@ adds the missing case:
   offered task pull and either lets go (it is the task) or holds the tool back (the task no longer
   explains the guidance, and the robot holds where it is left). ``assist = 1`` (the default)
   commits as soon as the task explains the guidance. The cost is measured, not assumed (README,
-  "Committing at the let-go"): an impatient person who lets go as soon as the robot carries the
-  tool (the partial demonstration of Fig. 13) no longer feels it carry at 45 %, and a similar-task
-  switch is recognised only at the let-go.
+  "Offering a task before committing to it"): with no ``offer_time`` an impatient person who lets
+  go as soon as the robot carries the tool (the partial demonstration of Fig. 13) no longer feels
+  it carry at 45 %, and a similar-task switch is recognised only at the let-go; with 0.4 s, Fig. 13
+  reproduces and a recognition comes up to 0.4 s later (2 of 15 held-out similar switches then
+  took 2.13-2.20 s, over the 2 s target), while every point that is no task is left alone.
 * **Hold.** A detected guidance (h reached ``h_passive``) that ends (h falls below ``h_guided``)
   while no task explains it leaves the robot where the person left it (a bump that only nudges h
   changes nothing): the beliefs are set to the null DS, ``x_t' = 0``, and only a
