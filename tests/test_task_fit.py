@@ -156,6 +156,20 @@ def test_an_offer_held_back_at_offer_time_is_not_committed_to():
     assert g.offering and not g.committed and g.active_task == "null"
 
 
+def test_sensor_noise_after_the_let_go_is_no_evidence_against_the_committed_task():
+    # after the let-go h drains for seconds; 2 N of sensor noise per axis then passes the 1 N
+    # evidence force, and the slow, noisy motion near the attractor stops fitting the task: the
+    # robot became a passive follower 8-12 mm short of the attractor (two held-out 2 N noise runs)
+    g = _gate(assist=0.45, offer_time=0.4)
+    _, x = _drive(g, [0.0, 0.15], [0.0, 5.0], 0.9, 1.2)        # committed to b after the offer
+    assert g.committed and g.active_task == "b"
+    rng = np.random.default_rng(0)
+    for _ in range(int(round(1.5 / DT))):                       # let go: noise only, h still 0.9
+        v = np.array([0.0, 0.03]) + rng.normal(0.0, 0.02, 2)
+        g.step(x, v, DT, h=0.9, force=rng.normal(0.0, 2.0, 2))
+    assert g.explained and g.committed and g.active_task == "b"
+
+
 def test_bad_parameters():
     with pytest.raises(ConfigError):
         TaskFitGate(TaskAdaptation({"a": LinearDS(-1.0)}), fit_angle=95.0)

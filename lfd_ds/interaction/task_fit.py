@@ -47,7 +47,11 @@ adds the missing case:
   force that still holds the offer back then (a person braking before the attractor, or holding
   the tool still against the pull) declines it instead: the evidence is cleared and the robot is
   a passive follower, holding where it is left. A task that stops explaining the guidance is
-  offered anew, not at once in full, if it explains it again.
+  offered anew, not at once in full, if it explains it again. In these modes a sample is
+  evidence only while the low-passed force shows a hand on the tool (at least
+  ``release_force``): after the let-go h drains for seconds, and 2 N of sensor noise per axis
+  (above ``min_force``) with the slow, noisy motion near an attractor would otherwise stop the
+  committed task from fitting, leaving the robot a passive follower short of the attractor.
 
   Why: until the let-go, a person who wants the task and one who wants a point a few centimetres
   before its attractor move alike (the same direction, the same speed); only the second brakes at
@@ -324,9 +328,11 @@ class TaskFitGate:
                 self.committed = False
                 self._offered = 0.0
             if fl is not None:
-                if self.assist < 1.0:  # the let-go test (commit = "let-go" only)
+                hand_on = True
+                if self.assist < 1.0:  # the let-go test (commit = "offer" or "let-go")
                     self._lowpass_force(fl, ad._F[w] if w != 0 else None, dt)
-                if w != 0:
+                    hand_on = self._f_lp >= self.release_force
+                if w != 0 and hand_on:
                     self._measure(ad._F[w], vl, fl, dt)
             self.explained = (
                 w != 0
