@@ -56,8 +56,9 @@ The guards of the proposed controller (each can be switched off in its :class:`C
 * ``bias_estimate``: zeroing at start-up (0.3 s, the robot holds still) and a rate-limited online
   offset estimate (:mod:`lfd_ds.interaction.bias`);
 * ``task_fit``: proactive only when a task explains the guidance, otherwise a passive follower
-  that holds where the person left it; beliefs move only while someone guides
-  (:mod:`lfd_ds.interaction.task_fit`);
+  that holds where the person left it; beliefs move only while someone guides; an explained task
+  is offered (45 % of its field) for :data:`OFFER_TIME` or until the let-go before the robot
+  commits to it (``commit = "offer"``) (:mod:`lfd_ds.interaction.task_fit`);
 * ``adaptation_law = "matching"``: the velocity-matching belief update, which lets a committed
   robot switch to a similar task (:mod:`lfd_ds.interaction.adaptation`);
 * ``limits``: speed 0.5 m/s, acceleration 2 m/s^2 and the tasks' workspace box on every command
