@@ -174,7 +174,8 @@ KINDS = ("detector", "fixed-admittance", "fixed-impedance")
 #: (below 0.5, so the largest belief stays the null DS until the robot commits).
 LET_GO_ASSIST = 0.45
 #: Longest offer with ``commit = "offer"`` (s): the task is committed to after it even if the hand is
-#: still on, unless the hand holds it back (chosen on seeds 0-4; README, "Offering a task first").
+#: still on, unless the hand holds it back (chosen on seeds 0-4; README, "Offering a task before
+#: committing to it").
 OFFER_TIME = 0.4
 #: The rotational half of ``wrench = "full"`` (see the module docstring): the detector's virtual
 #: inertia (kg m^2) and damping (N m s/rad) of A.6 eq. 48 with their limits (rad/s^2, rad/s) and the
