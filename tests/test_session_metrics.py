@@ -122,6 +122,18 @@ def test_a_clean_trace_meets_every_target():
     assert m.passed and m.targets["recognized"].ok
 
 
+def test_a_return_to_the_task_the_robot_had_is_no_recognition():
+    res = _trace()
+    limp = (res.t >= 5.9) & (res.t < 6.5)
+    res.beliefs[limp] = [1.0, 0.0, 0.0, 0.0]     # passive (the null DS) under the hand ...
+    res.beliefs[res.t >= 6.5] = [0.0, 1.0, 0.0, 0.0]   # ... then on with retreat, the task it had
+    m = compute_metrics(res)
+    assert [s.to_task for s in m.switches] == ["null", "retreat"]   # every change is kept
+    assert m.recognized == []
+    res.beliefs[res.t >= 7.5] = [0.0, 0.0, 1.0, 0.0]   # a switch after it still counts
+    assert compute_metrics(res).recognized == ["reach-left"]
+
+
 def test_an_episode_that_outlasts_the_let_go_is_a_false_detection():
     """A sensor offset keeps h up after the let-go: the episode started with the person, so the old
     count (episodes starting outside contact) said 0; its unexplained tail counts now."""

@@ -147,11 +147,18 @@ class SessionMetrics:
 
     @property
     def recognized(self) -> list[str]:
-        """The tasks switched to, in order, holds (the null DS) left out and repeats merged."""
+        """The tasks switched to, in order: holds and passive spans (the null DS) left out, and a
+        return to the task the robot had before one (from the start, :attr:`initial_task`) merged
+        with it. A robot that goes limp under a shove and then runs on with its task has switched
+        to no task; :attr:`switches` keeps every change of the winner."""
         out: list[str] = []
+        last = self.initial_task
         for s in self.switches:
-            if s.to_task not in HOLD_TASKS and (not out or out[-1] != s.to_task):
+            if s.to_task in HOLD_TASKS:
+                continue
+            if s.to_task != last:
                 out.append(s.to_task)
+            last = s.to_task
         return out
 
     @property
