@@ -122,9 +122,11 @@ def test_a_drift_is_followed_at_the_rate_limit_and_a_push_barely_moves_it():
     drift = np.stack([0.1 * t, np.zeros_like(t), np.zeros_like(t)], axis=1)
     be, out = _run_bias(drift)
     assert abs(out[-1, 0]) < 0.3  # 3.2 N of drift followed
-    # a 15 N push, detected after 0.5 s (h rises), moves the estimate by at most 0.5 s x rate
+    # a 15 N push (built up over 0.25 s), detected after 0.5 s (h rises), moves the estimate by at
+    # most 0.5 s x rate
     F = np.zeros((1000, 3))
     F[200:700, 0] = 15.0
+    F[200:231, 0] = np.linspace(0.0, 15.0, 31)
     h = np.zeros(1000)
     h[262:760] = 0.9
     be, _ = _run_bias(F, h)
@@ -133,7 +135,8 @@ def test_a_drift_is_followed_at_the_rate_limit_and_a_push_barely_moves_it():
 
 def test_a_person_leaning_for_long_does_not_become_bias():
     F = np.zeros((4000, 3))
-    F[100:3500, 1] = 8.0  # 27 s of an 8 N lean
+    F[100:3500, 1] = 8.0  # 27 s of an 8 N lean, which a hand takes 0.25 s to build up
+    F[100:131, 1] = np.linspace(0.0, 8.0, 31)
     h = np.zeros(4000)
     h[160:3800] = 0.98  # detected as guidance
     be, _ = _run_bias(F, h)
@@ -148,9 +151,49 @@ def test_the_estimate_is_clamped_and_big_jumps_are_not_learned():
     be, _ = _run_bias(F)
     assert be.bias[0] == 10.0  # clamp
     F = np.zeros((2000, 3))
-    F[500:, 2] = 5.0  # a sudden 5 N offset later on
+    F[500:531, 2] = np.linspace(0.0, 5.0, 31)  # a 5 N force later on that builds up over 0.25 s
+    F[531:, 2] = 5.0
     be, _ = _run_bias(F)
-    assert abs(be.bias[2]) < 0.15  # above quiet: looks like a push
+    assert abs(be.bias[2]) < 0.2 and be.steps == 0  # above quiet: looks like a push (learned below it)
+
+
+def _noisy(n, sigma=0.5, seed=3):
+    return np.random.default_rng(seed).normal(0.0, sigma, (n, 3))
+
+
+@pytest.mark.parametrize("step_time, absorbed", [(0.1, True), (None, False)])
+def test_an_offset_step_between_two_samples_is_absorbed_at_once(step_time, absorbed):
+    F = _noisy(2000) + [1.0, -2.0, 0.5]          # the zeroing removes this
+    F[500:] += [0.0, -5.0, 0.0]                  # a 5 N offset appears between two samples
+    be, out = _run_bias(F, step_time=step_time)
+    if absorbed:
+        assert be.steps == 1 and abs(be.bias[1] - (-7.0)) < 0.4
+        assert np.abs(out[600:].mean(axis=0)).max() < 0.2   # the residual is zero again
+    else:
+        assert be.steps == 0 and abs(be.bias[1] - (-2.0)) < 0.4
+        assert out[600:, 1].mean() < -4.5                    # the step stays in the force
+
+
+def test_a_ramp_a_pulse_and_a_vibration_are_no_offset_step():
+    t = np.arange(2000) * DT
+    cases = {"strong hand": np.clip((t - 4.0) / 0.1, 0.0, 1.0) * 40.0,            # 3.2 N per tick
+             "impact": np.where((t >= 4.0) & (t < 4.02), 40.0, 0.0),
+             "vibration": np.where(t >= 4.0, 6.0 * np.sin(2 * np.pi * 12.0 * (t - 4.0)), 0.0)}
+    for name, f in cases.items():
+        F = _noisy(2000)
+        F[:, 0] += f
+        be, _ = _run_bias(F)
+        assert be.steps == 0 and abs(be.bias[0]) < 0.3, name
+
+
+def test_the_jump_threshold_scales_with_the_sensor_noise():
+    F = _noisy(2000, sigma=2.0)
+    F[500:, 1] += 5.0                            # a 5 N step inside 2 N of noise per axis
+    be, _ = _run_bias(F)
+    assert be.steps == 0                         # below 5.5 noise units: not told from noise
+    assert be.noise == pytest.approx(np.sqrt(2) * 2.0, rel=0.1)   # the change's std per axis
+    quiet = _noisy(20000, sigma=0.5)             # 160 s of the session's noise alone
+    assert _run_bias(quiet)[0].steps == 0
 
 
 def test_a_load_that_does_not_answer_is_absorbed_at_the_absorb_rate_whatever_the_tank_says():

@@ -145,12 +145,14 @@ def test_a_rejected_contact_does_not_reopen_on_what_the_tank_kept():
     assert h_off.max() > 0.5
 
 
-def _offset_step(max_probes, seconds=12.0, hand=None):
+def _offset_step(max_probes, seconds=12.0, hand=None, steps=False):
     """A still robot with the bias guard; a 5 N offset appears at 1 s and stays; ``hand(t, v)``
-    adds a person's force."""
+    adds a person's force. ``steps``: the guard's own step rule on; off (default), the load is one
+    the probe must judge, as a load that builds up over more than a tick (a cable's pull) is."""
     det = ProbeGate(_tank(), max_probes=max_probes)
+    bias = BiasEstimator(3, DT) if steps else BiasEstimator(3, DT, step_time=None)
     ctrl = MotionComplianceController(lambda x: np.zeros(3), det, Admittance(6.0, 60.0, DT, dim=3),
-                                      max_speed=0.5, bias=BiasEstimator(3, DT))
+                                      max_speed=0.5, bias=bias)
     x, v = np.zeros(3), np.zeros(3)
     path, hs = [], []
     for k in range(int(seconds / DT)):
@@ -175,6 +177,16 @@ def test_a_steady_load_is_probed_at_most_max_probes_times_then_becomes_bias():
     det_off, ctrl_off, path_off, _ = _offset_step(None)
     assert len(det_off.answers) >= 5 and abs(ctrl_off.bias_estimate[1]) < 0.2
     assert np.abs(np.diff(path_off[-400:], axis=0)).max() > 0.0        # still moving at the end
+
+
+def test_an_offset_step_between_two_samples_needs_no_probe():
+    det, ctrl, path, h = _offset_step(PROBE_GATE["max_probes"], seconds=3.0, steps=True)
+    assert ctrl.bias_estimate[1] == pytest.approx(5.0, abs=0.05)       # absorbed 0.1 s after it came
+    # the probe that started before the verdict runs to its end; none after it
+    assert len(det.answers) == 1 and det.state == "idle" and h.max() <= PROBE_GATE["rearm_h"]
+    assert np.abs(path).max() < 3.3e-3 and np.abs(path[-1]).max() < 5e-4
+    det_off, ctrl_off, _, _ = _offset_step(PROBE_GATE["max_probes"], seconds=3.0)
+    assert abs(ctrl_off.bias_estimate[1]) < 0.2      # the rule off: still judged by the probes at 3 s
 
 
 def test_a_person_after_an_absorbed_offset_is_probed_without_waiting_for_the_tank():

@@ -21,14 +21,35 @@ The paper's answer is to zero the sensor; :class:`BiasEstimator` does that and k
    estimate moves toward the residual at ``absorb_rate`` (5 N/s), whatever the tank and h say. So an
    offset step that appears after the start-up, which the quiet tests below cannot learn, is
    learned in about a second once the probes have judged it.
-4. **Clamp.** ``|b_i| <= max_bias`` per axis (10 N): beyond that the offset is no offset (a
+4. **Absorbing an offset step** (``step_time``; 0.1 s, None turns it off). A sensor offset that
+   appears after the start-up (a cable plugged in, a zero shift of the electronics) jumps
+   between two samples; a hand cannot: its force rises over tens to hundreds of milliseconds
+   (the simulated person's bandwidth is 50 ms, its contact ramps over 0.1-0.5 s). So when, while
+   everything is quiet (the tests of step 2), the residual jumps in one tick by more than
+   ``jump_force`` (2.5 N) and ``jump_noise`` (5.5) times the noise of a tick-to-tick change, the
+   estimator watches the next ``step_time``: if the residual stays flat there (the means of the
+   window's two halves agree within four standard errors of the sensor's noise, and no axis
+   varies by more than twice its noise) at a level that differs from the one before the jump by
+   more than ``jump_force``, that difference is added to the estimate at once. A ramp (a hand), a
+   pulse that returns (an impact, a spike the filter let through) or a vibration is not flat and
+   is left alone, and so is a step while the arm's own force ripple is on the sensor (the
+   simulated UR5 shows about 5 N at 8 Hz while it accelerates): it is then taken for a push. The
+   noise is the mean absolute tick-to-tick change per axis
+   (``E|x_k - x_(k-1)| = 2 sigma / sqrt(pi)`` for white noise), measured during the zeroing and
+   then followed with a 1 s time constant over the changes that are not themselves jumps. With the
+   session's sensor (0.5 N per axis) steps above 3.9 N are absorbed, with 1 N of noise above 7.8 N,
+   with 2 N above 15.6 N; a smaller one is a force below the quiet tests' 3 N (learned at ``rate``)
+   or, between 3 N and the threshold, still taken for a push. The step is fed to the detector for
+   ``step_time`` before it is absorbed, too short to fill the tank.
+5. **Clamp.** ``|b_i| <= max_bias`` per axis (10 N): beyond that the offset is no offset (a
    broken sensor, a tool that should be declared as payload) and the estimate stops there.
 
 What it handles (default parameters): a constant offset of up to 10 N per axis present at the
-start, and an offset drifting at up to ``rate`` = 0.5 N/s (the default suite checks 0.1 N/s). A
-sudden offset jump later than the start-up of more than ``quiet`` (3 N) is not learned by the quiet
-tests: it looks like a push, and the detector takes it for one. Only a probing gate (step 3), or a
-re-zeroing at rest, removes it.
+start, an offset drifting at up to ``rate`` = 0.5 N/s (the default suite checks 0.1 N/s), and an
+offset step between two samples, while nothing pushes, above the threshold of step 4 (3.9 N with
+the session's noise). A step that is slower than one tick, or that comes while a hand is on the
+tool, is not learned by these tests: it looks like a push, and the detector takes it for one.
+Only a probing gate (step 3), or a re-zeroing at rest, removes it.
 
 **A person leaning on the tool** does not become bias: a lean above the detection threshold is
 detected as guidance within about a second and freezes the estimate for as long as it lasts (the
@@ -41,8 +62,8 @@ Why the stability argument still holds: the estimate changes only the force fed 
 and the admittance (``F_e - b`` instead of ``F_e``); the detector's tank (eqs. 4-8) keeps
 ``0 <= h <= 1`` for any input force, and the admittance law is unchanged. With a correct estimate
 the input is the true external force; with an error it is the true force plus a bounded
-(``<= max_bias``), slowly varying term, which the tank rejects like any force below
-``sqrt(P_d D)`` when it is small.
+(``<= max_bias``) term that varies slowly (or changes once, at an absorbed step), which the tank
+rejects like any force below ``sqrt(P_d D)`` when it is small.
 """
 
 from __future__ import annotations
@@ -53,6 +74,10 @@ from collections.abc import Sequence
 from lfd_ds.errors import ConfigError
 
 __all__ = ["BiasEstimator", "bias_update"]
+
+#: Time constant of the noise estimate after the zeroing (s).
+_NOISE_TIME = 1.0
+_SQRT_PI_2 = math.sqrt(math.pi) / 2.0
 
 
 def bias_update(
@@ -128,6 +153,14 @@ class BiasEstimator:
         Time constant of the residual's low-pass (s).
     absorb_rate : float
         Largest change of the estimate (N/s per axis) while absorbing a load that does not answer.
+    step_time : float or None
+        How long the residual must stay flat after a jump for the jump to be absorbed as an offset
+        step (s; step 4 of the module docstring); None: steps are not absorbed.
+    jump_force : float
+        Least jump in one tick, and least absorbed step (N, norm).
+    jump_noise : float
+        Least jump in one tick (norm) in multiples of the tick-to-tick change's noise
+        (:attr:`noise`, the RMS over the axes of its standard deviation).
 
     Attributes
     ----------
@@ -150,6 +183,9 @@ class BiasEstimator:
         max_bias: float = 10.0,
         filter_time: float = 0.2,
         absorb_rate: float = 5.0,
+        step_time: float | None = 0.1,
+        jump_force: float = 2.5,
+        jump_noise: float = 5.5,
     ):
         for name, v in (
             ("absorb_rate", absorb_rate),
@@ -159,6 +195,9 @@ class BiasEstimator:
             ("max_bias", max_bias),
             ("filter_time", filter_time),
             ("energy_quiet", energy_quiet),
+            ("jump_force", jump_force),
+            ("jump_noise", jump_noise),
+            ("step_time", 1.0 if step_time is None else step_time),
         ):
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise ConfigError(f"BiasEstimator.{name}: expected a positive number, found {v!r}")
@@ -175,7 +214,11 @@ class BiasEstimator:
         self.energy_quiet = float(energy_quiet)
         self.max_bias = float(max_bias)
         self.absorb_rate = float(absorb_rate)
+        self.step_ticks = None if step_time is None else max(2, int(round(step_time / dt)))
+        self.jump_force = float(jump_force)
+        self.jump_noise = float(jump_noise)
         self._alpha = -math.expm1(-dt / filter_time)
+        self._noise_alpha = -math.expm1(-dt / _NOISE_TIME)
         self.reset()
 
     def reset(self) -> None:
@@ -183,6 +226,17 @@ class BiasEstimator:
         self._lp = [0.0] * self.dim
         self._sum = [0.0] * self.dim
         self._k = 0
+        self._prev: list[float] | None = None   # the last sample (for tick-to-tick changes)
+        self._dabs = [0.0] * self.dim           # mean absolute tick-to-tick change per axis (N)
+        self._window: list[list[float]] | None = None   # residuals after a jump, while it is judged
+        self._base: list[float] = []                    # the low-passed residual before the jump
+        self.steps = 0                          # offset steps absorbed
+
+    @property
+    def noise(self) -> float:
+        """Standard deviation (N, the RMS over the axes) of the force's tick-to-tick change, from
+        the mean absolute change (``sqrt(pi / 2)`` times it per axis, for white noise)."""
+        return _SQRT_PI_2 * math.sqrt(2.0 * sum(d * d for d in self._dabs) / len(self._dabs))
 
     @property
     def zeroing(self) -> bool:
@@ -212,10 +266,14 @@ class BiasEstimator:
             fs = [R[0][i] * force[0] + R[1][i] * force[1] + R[2][i] * force[2] for i in range(3)]
             fs = self.step(fs, h, energy, absorb=absorb)
             return [R[i][0] * fs[0] + R[i][1] * fs[1] + R[i][2] * fs[2] for i in range(3)]
+        prev = self._prev
+        self._prev = list(force)
         if self._k < self.startup_ticks:
             self._k += 1
             for i, f in enumerate(force):
                 self._sum[i] += f
+                if prev is not None:   # the zeroing's noise: the mean absolute change so far
+                    self._dabs[i] += (abs(f - prev[i]) - self._dabs[i]) / self._k
             if self._k == self.startup_ticks:
                 m = self.max_bias
                 self.bias = [max(-m, min(m, s / self._k)) for s in self._sum]
@@ -223,6 +281,8 @@ class BiasEstimator:
         a = self._alpha
         bias, lp = self.bias, self._lp
         n = len(bias)
+        if self.step_ticks is not None and prev is not None:
+            self._watch_step(force, prev, h, energy)
         s2 = 0.0
         for i in range(n):
             li = lp[i] + a * (force[i] - bias[i] - lp[i])
@@ -239,3 +299,54 @@ class BiasEstimator:
                     lp[i] -= b - bias[i]
                 bias[i] = b
         return [force[i] - bias[i] for i in range(n)]
+
+    def _watch_step(self, force: Sequence[float], prev: Sequence[float], h: float, energy: float) -> None:
+        """Step 4 of the module docstring: notice a jump, judge the window after it, absorb it."""
+        n = len(force)
+        d = [force[i] - prev[i] for i in range(n)]
+        dabs = self._dabs
+        win = self._window
+        if win is None:
+            jump2 = sum(x * x for x in d)
+            if jump2 > self.jump_force * self.jump_force:   # cheap test first; then the noise's
+                threshold = self.jump_noise * self.noise
+                quiet = (h < self.h_quiet and energy < self.energy_quiet
+                         and sum(x * x for x in self._lp) < self.quiet * self.quiet)
+                if jump2 > threshold * threshold and quiet:
+                    self._window = [[force[i] - self.bias[i] for i in range(n)]]
+                    self._base = list(self._lp)
+                    return
+            a = self._noise_alpha
+            for i in range(n):   # the noise follows the changes that are no jumps
+                ad = abs(d[i])
+                if ad < 4.0 * dabs[i] + 0.05:
+                    dabs[i] += a * (ad - dabs[i])
+            return
+        win.append([force[i] - self.bias[i] for i in range(n)])
+        if len(win) < self.step_ticks:
+            return
+        self._window = None
+        k = len(win)
+        half = k // 2
+        sigma = [_SQRT_PI_2 * x for x in dabs]   # per axis: E|x_k - x_(k-1)| = 2 sigma / sqrt(pi)
+        level, spread2 = [], 0.0
+        for i in range(n):
+            col = [w[i] for w in win]
+            mean = sum(col) / k
+            first, second = sum(col[:half]) / half, sum(col[half:]) / (k - half)
+            var = sum((c - mean) ** 2 for c in col) / (k - 1)
+            se = sigma[i] * math.sqrt(1.0 / half + 1.0 / (k - half))
+            if abs(second - first) > 4.0 * se + 0.1 or var > (2.0 * sigma[i] + 0.1) ** 2:
+                return     # not flat: a ramp, a pulse that returns, a vibration
+            level.append(mean)
+            spread2 += (mean - self._base[i]) ** 2
+        if spread2 < self.jump_force * self.jump_force:
+            return
+        m = self.max_bias
+        for i in range(n):
+            step = level[i] - self._base[i]
+            b = self.bias[i] + step
+            b = m if b > m else (-m if b < -m else b)
+            self._lp[i] -= b - self.bias[i]
+            self.bias[i] = b
+        self.steps += 1
