@@ -52,6 +52,8 @@ def _scenario(**kw) -> Scenario:
         ({"control": {"fit_evidence": "long"}}, "key 'fit_evidence': expected a number >= 0, found 'long'"),
         ({"control": {"fit_oppose_window": -1}}, "key 'fit_oppose_window': expected a number >= 0, found -1"),
         ({"control": {"fit_offer_time": -0.5}}, "key 'fit_offer_time': expected a number >= 0, found -0.5"),
+        ({"control": {"fit_min_guidance": "short"}},
+         "key 'fit_min_guidance': expected a number >= 0, found 'short'"),
     ],
 )
 def test_bad_values_give_one_line_naming_key_expected_and_found(kw, needle):
@@ -241,6 +243,10 @@ def test_the_task_fit_keys_reach_the_gate_and_a_suite_can_set_them(tmp_path):
     assert (gate.assist, gate.offer_time) == (0.45, 0.5) and offer.task_fit_params == {"offer_time": 0.5}
     assert make_task(controller_config("proposed"), tasks, initial=sc.task).offer_time == 0.4  # "offer"
     assert make_task(controller_config("proposed-learned"), tasks, initial=sc.task).offer_time is None
+    assert make_task(controller_config("proposed"), tasks, initial=sc.task).min_guidance == 1.0  # BUMP_TIME
+    assert make_task(controller_config("proposed-learned"), tasks, initial=sc.task).min_guidance is None
+    no_bump = apply_control(controller_config("proposed"), ControlSpec.from_dict({"fit_min_guidance": 0}))
+    assert make_task(no_bump, tasks, initial=sc.task).min_guidance == 0.0
     learned = make_task(controller_config("proposed-learned"), tasks, initial=sc.task)
     assert math.isclose(learned.cos_fit, math.cos(math.radians(25.0)))      # LEARNED_TASK_FIT
     assert (learned.window, learned.evidence) == (0.25, 0.2)

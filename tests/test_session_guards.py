@@ -31,6 +31,16 @@ def test_bias_estimate_removes_a_constant_offset(task_models):
     assert off.false_detections >= 1 and off.max_deviation_m > 0.005
 
 
+def test_bias_estimate_absorbs_an_offset_step_that_appears_later(task_models):
+    # at 4.5 s, the arm at rest; while it moves, the arm's own force ripple (about 5 N at 8 Hz in
+    # this run) is not flat, and a step then is taken for a push (bias.py, step 4)
+    sc = load_scenario("short").replace(name="step", sensor={"step": [0.0, -5.0, 0.0], "step_time": 4.5})
+    on = _run(task_models, sc).metrics
+    assert on.false_detections == 0 and on.max_deviation_m <= 0.005 and on.passed, on.failed_targets
+    off = _run(task_models, sc, PROPOSED.replace(bias_steps=False)).metrics   # followed like a lean
+    assert off.false_detections >= 1 and off.max_deviation_m > 0.05
+
+
 def test_bias_estimate_follows_a_drift_and_reports_its_estimate(task_models):
     sc = load_scenario("scenarios/suites/default/sensor-drift-0.10.toml")   # 0.1 N/s for 30 s
     res = _run(task_models, sc)
@@ -71,6 +81,17 @@ def test_task_fit_gate_holds_where_a_person_leaves_the_tool(task_models):
     assert on.autonomous_phases[-1].active_task_at_end == "null"              # holding is the null task
     off = _run(task_models, sc, PROPOSED.replace(task_fit=False)).metrics
     assert off.goal_error_m[0] > 0.02 and off.wrong_switches[0] >= 1
+
+
+def test_a_shove_that_fits_no_task_does_not_stop_the_robot(task_models):
+    # 40 N for 400 ms while the robot runs retreat: h fills, the shove fits no task; the bump rule
+    # returns the robot to retreat, without it the robot holds where the shove left it
+    sc = load_scenario("scenarios/suites/default/dist-shove-400ms-moving.toml")
+    on = _run(task_models, sc, reference=False).metrics
+    assert on.false_detections == 1 and on.final_error_m[0] <= 0.01
+    no_rule = PROPOSED.replace(task_fit_params={"min_guidance": 0.0})
+    off = _run(task_models, sc, no_rule, reference=False).metrics
+    assert off.false_detections == 1 and off.final_error_m[0] > 0.1
 
 
 def test_matching_law_switches_a_committed_robot_to_a_similar_task(task_models):

@@ -72,6 +72,46 @@ def test_a_bump_that_only_nudges_h_does_not_make_the_robot_hold():
     assert not g.holding and g.active_task == "a"
 
 
+def _shove(gate, push_s, h_after_s):
+    """A 40 N push off every task for ``push_s``, then nothing while h stays up for ``h_after_s``
+    and drains; the beliefs and the task velocity at the end."""
+    _, x = _drive(gate, [-0.1, -0.1], [-28.0, -28.0], 0.95, push_s)
+    out, x = _drive(gate, [0.0, 0.0], [0.0, 0.0], 0.9, h_after_s, x)
+    mid = (gate.active_task, out.copy())
+    out, _ = _drive(gate, [0.0, 0.0], [0.0, 0.0], 0.0, 0.5, x)
+    return mid, gate.active_task, gate.holding, out
+
+
+@pytest.mark.parametrize("min_guidance, resumes", [(1.0, True), (None, False), (0.0, False)])
+def test_a_short_unexplained_shove_returns_the_robot_to_its_task(min_guidance, resumes):
+    g = _gate(min_guidance=min_guidance)
+    (mid_task, mid_out), end_task, holding, out = _shove(g, 0.4, 2.0)
+    if resumes:   # back to a's field at the shove's let-go, h still up; no hold when h drains
+        assert mid_task == "a" and mid_out[0] > 0.1
+        assert end_task == "a" and not holding and out[0] > 0.1
+    else:         # the rule off: passive while h is up, then a hold where the shove left it
+        assert mid_task == "null" and np.all(mid_out == 0.0)
+        assert end_task == "null" and holding and np.all(out == 0.0)
+
+
+def test_a_long_unexplained_guidance_still_holds_with_the_bump_rule():
+    g = _gate(min_guidance=1.0)
+    (mid_task, _), end_task, holding, out = _shove(g, 1.5, 1.0)
+    assert mid_task == "null" and end_task == "null" and holding and np.all(out == 0.0)
+
+
+def test_pushes_while_h_is_up_add_up_to_a_guidance():
+    g = _gate(min_guidance=1.0)
+    _, x = _drive(g, [-0.1, -0.1], [-28.0, -28.0], 0.95, 0.4)
+    _, x = _drive(g, [0.0, 0.0], [0.0, 0.0], 0.9, 0.8, x)   # a bump: back to a
+    assert g.active_task == "a"
+    _, x = _drive(g, [-0.1, -0.1], [-28.0, -28.0], 0.95, 0.8, x)  # pushed again, h never drained
+    assert g.active_task == "null"                          # passive again
+    _, x = _drive(g, [0.0, 0.0], [0.0, 0.0], 0.9, 0.5, x)
+    _, x = _drive(g, [0.0, 0.0], [0.0, 0.0], 0.0, 0.5, x)
+    assert g.holding and g.active_task == "null"            # 1.2 s of pushing in all: a hold
+
+
 def test_a_person_holding_the_robot_back_against_its_task_closes_the_gate():
     g = _gate(initial="b")
     # the robot moves along b while the person pulls back against b's field
@@ -177,6 +217,8 @@ def test_bad_parameters():
         TaskFitGate(TaskAdaptation({"a": LinearDS(-1.0)}), h_guided=0.6, h_passive=0.5)
     with pytest.raises(ConfigError, match="offer_time"):
         TaskFitGate(TaskAdaptation({"a": LinearDS(-1.0)}), assist=0.45, offer_time=-1.0)
+    with pytest.raises(ConfigError, match="min_guidance"):
+        TaskFitGate(TaskAdaptation({"a": LinearDS(-1.0)}), min_guidance=-0.5)
     with pytest.raises(ConfigError):
         TaskFitGate(object())
     with pytest.raises(ConfigError, match="assist"):

@@ -54,11 +54,13 @@ The guards of the proposed controller (each can be switched off in its :class:`C
 * ``spike_filter``: robust pre-filter of the F/T force, and a stop when the sensor is unusable
   for 0.1 s (:mod:`lfd_ds.interaction.wrench_filter`);
 * ``bias_estimate``: zeroing at start-up (0.3 s, the robot holds still) and a rate-limited online
-  offset estimate (:mod:`lfd_ds.interaction.bias`);
+  offset estimate; with ``bias_steps`` an offset step between two samples, while nothing pushes,
+  is absorbed at once (:mod:`lfd_ds.interaction.bias`);
 * ``task_fit``: proactive only when a task explains the guidance, otherwise a passive follower
   that holds where the person left it; beliefs move only while someone guides; an explained task
   is offered (45 % of its field) for :data:`OFFER_TIME` or until the let-go before the robot
-  commits to it (``commit = "offer"``) (:mod:`lfd_ds.interaction.task_fit`);
+  commits to it (``commit = "offer"``); a contact shorter than :data:`BUMP_TIME` that no task
+  explains returns the robot to its task instead of a hold (:mod:`lfd_ds.interaction.task_fit`);
 * ``adaptation_law = "matching"``: the velocity-matching belief update, which lets a committed
   robot switch to a similar task (:mod:`lfd_ds.interaction.adaptation`);
 * ``limits``: speed 0.5 m/s, acceleration 2 m/s^2 and the tasks' workspace box on every command
@@ -177,6 +179,9 @@ LET_GO_ASSIST = 0.45
 #: still on, unless the hand holds it back (chosen on seeds 0-4; README, "Offering a task before
 #: committing to it").
 OFFER_TIME = 0.4
+#: Shortest hand-on time (s) of an unexplained contact that ends in a hold, with ``commit = "offer"``
+#: or ``"let-go"``: a shorter one (a shove, a bump) returns the robot to the task it had.
+BUMP_TIME = 1.0
 #: The rotational half of ``wrench = "full"`` (see the module docstring): the detector's virtual
 #: inertia (kg m^2) and damping (N m s/rad) of A.6 eq. 48 with their limits (rad/s^2, rad/s) and the
 #: torque range (N m); the arm admittance's rotational part of eq. 47 (kg m^2, N m s/rad, rad/s);
@@ -186,7 +191,7 @@ ROTATION = {"detector_mass": 1.0, "detector_damping": 2.0, "detector_max_acceler
             "max_velocity": 1.0, "ds_gain": 10.0 / 15.0, "ds_max_speed": 0.5, "max_angular_speed": 1.0}
 DETECTOR_KINDS = ("tank", "learned")
 #: The task-fit gate's arguments a configuration (or a scenario's ``[control]``) may set.
-TASK_FIT_PARAMS = ("fit_angle", "window", "evidence", "oppose_window", "offer_time")
+TASK_FIT_PARAMS = ("fit_angle", "window", "evidence", "oppose_window", "offer_time", "min_guidance")
 #: The tank under the learned gate: more sensitive than A.6's (the gate rejects what it lets through);
 #: chosen by ``lfd-ds tune`` on training logs (see the README).
 LEARNED_TANK = {**DETECTOR, "tank_size": 1.0, "trigger": 0.5, "dissipation": 1.5}
@@ -254,6 +259,10 @@ class ControllerConfig:
         ``fit_evidence``, ``fit_oppose_window``), for example :data:`LEARNED_TASK_FIT`.
     limits : CommandLimits or None
         Speed and acceleration limits on every command (the workspace box comes from the tasks).
+    bias_steps : bool
+        With ``bias_estimate``: whether an offset step between two samples, while nothing pushes,
+        is absorbed into the estimate at once (:class:`~lfd_ds.interaction.bias.BiasEstimator`
+        ``step_time``; step 4 of :mod:`lfd_ds.interaction.bias`).
     """
 
     name: str
@@ -280,6 +289,7 @@ class ControllerConfig:
     commit: str = "explained"
     task_fit_params: Mapping = field(default_factory=dict)
     probe: bool = False
+    bias_steps: bool = True
 
     def __post_init__(self):
         if self.kind not in KINDS:
@@ -375,6 +385,8 @@ class ControllerConfig:
         out["guards"] = {"spike_filter": self.spike_filter, "bias_estimate": self.bias_estimate,
                          "task_fit": self.task_fit,
                          "limits": None if self.limits is None else self.limits.as_dict()}
+        if self.bias_estimate and not self.bias_steps:   # only when off: earlier files print as before
+            out["guards"]["bias_steps"] = False
         return out
 
     @property
@@ -537,6 +549,8 @@ def make_task(config: ControllerConfig, tasks, *, initial: str) -> TaskAdaptatio
     params = dict(config.task_fit_params)
     if config.commit == "offer":
         params.setdefault("offer_time", OFFER_TIME)
+    if config.commit != "explained":
+        params.setdefault("min_guidance", BUMP_TIME)
     return TaskFitGate(adaptation, assist=1.0 if config.commit == "explained" else LET_GO_ASSIST, **params)
 
 
@@ -558,13 +572,20 @@ def make_controller(config: ControllerConfig | str, task, dt: float, *, workspac
         return MotionComplianceController(
             task, det, arm, composition=cfg.composition, max_speed=cfg.max_speed,
             wrench_filter=SpikeFilter(3, dt, max_force=cfg.max_force) if cfg.spike_filter else None,
-            bias=BiasEstimator(3, dt) if cfg.bias_estimate else None, limits=limits)
+            bias=_bias(cfg, dt), limits=limits)
     if cfg.kind == "fixed-admittance":
         return FixedAdmittance(task, adm["mass"], adm["damping"], dt, dim=3, max_speed=cfg.max_speed,
                                max_force=cfg.max_force, max_acceleration=adm["max_acceleration"],
                                max_velocity=adm["max_velocity"])
     return FixedImpedanceController(task, FixedImpedance(adm["mass"], adm["damping"], dt, dim=3,
                                                          max_velocity=adm["max_velocity"]))
+
+
+def _bias(cfg: ControllerConfig, dt: float) -> BiasEstimator | None:
+    """The bias guard of ``cfg`` (None when it is off)."""
+    if not cfg.bias_estimate:
+        return None
+    return BiasEstimator(3, dt) if cfg.bias_steps else BiasEstimator(3, dt, step_time=None)
 
 
 def _wrench_controller(cfg: ControllerConfig, task, dt: float, arm: Admittance,
@@ -584,7 +605,7 @@ def _wrench_controller(cfg: ControllerConfig, task, dt: float, arm: Admittance,
     translation = MotionComplianceController(
         task, det, arm, composition=cfg.composition, max_speed=cfg.max_speed,
         wrench_filter=SpikeFilter(3, dt, max_force=cfg.max_force) if cfg.spike_filter else None,
-        bias=BiasEstimator(3, dt) if cfg.bias_estimate else None, limits=limits)
+        bias=_bias(cfg, dt), limits=limits)
     rotation = Admittance(r["mass"], r["damping"], dt, max_velocity=r["max_velocity"])
     orientation = OrientationDS(gain=r["ds_gain"], max_speed=r["ds_max_speed"])
     return WrenchComplianceController(translation, rotation, orientation,

@@ -442,6 +442,11 @@ class ControlSpec:
         With ``commit = "offer"`` or ``"let-go"``: the longest offer (s, >= 0) before the gate
         commits while the hand is still on (``offer_time``); None: the commit mode's own (0.4 s
         for "offer"; none for "let-go", where only the let-go commits).
+    fit_min_guidance : float or None
+        With ``commit = "offer"`` or ``"let-go"``: the shortest hand-on time (s, >= 0) of a detected
+        contact that no task explained for it to end in a hold; a shorter one is a bump, and the
+        robot returns to the task it had (``min_guidance``); 0: every such contact holds; None: the
+        controller's own (1 s).
     probe : bool or None
         Whether the guarded controllers (``proposed``, ``proposed-learned``; not ``paper``) probe
         every contact and follow it only when the force answers
@@ -458,11 +463,12 @@ class ControlSpec:
     fit_evidence: float | None = None
     fit_oppose_window: float | None = None
     fit_offer_time: float | None = None
+    fit_min_guidance: float | None = None
     probe: bool | None = None
 
     #: keys left out of :meth:`Scenario.as_dict` at their default (None)
     OPTIONAL = ("commit", "fit_angle", "fit_window", "fit_evidence", "fit_oppose_window", "fit_offer_time",
-                "probe")
+                "fit_min_guidance", "probe")
 
     @classmethod
     def from_dict(cls, data, where: str = "control") -> ControlSpec:
@@ -481,7 +487,7 @@ class ControlSpec:
             if angle >= 90.0:
                 raise w.fail("fit_angle", "an angle in (0, 90) degrees", self.fit_angle)
             object.__setattr__(self, "fit_angle", angle)
-        for key in ("fit_window", "fit_evidence", "fit_oppose_window", "fit_offer_time"):
+        for key in ("fit_window", "fit_evidence", "fit_oppose_window", "fit_offer_time", "fit_min_guidance"):
             if getattr(self, key) is not None:
                 object.__setattr__(self, key, w.number(key, getattr(self, key), low=0.0))
         if self.probe is not None and not isinstance(self.probe, bool):
@@ -491,7 +497,8 @@ class ControlSpec:
     def task_fit(self) -> dict:
         """The :class:`~lfd_ds.interaction.task_fit.TaskFitGate` arguments the file sets."""
         names = (("fit_angle", "fit_angle"), ("fit_window", "window"), ("fit_evidence", "evidence"),
-                 ("fit_oppose_window", "oppose_window"), ("fit_offer_time", "offer_time"))
+                 ("fit_oppose_window", "oppose_window"), ("fit_offer_time", "offer_time"),
+                 ("fit_min_guidance", "min_guidance"))
         return {arg: getattr(self, key) for key, arg in names if getattr(self, key) is not None}
 
     @property

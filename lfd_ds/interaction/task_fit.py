@@ -69,6 +69,18 @@ adds the missing case:
   while no task explains it leaves the robot where the person left it (a bump that only nudges h
   changes nothing): the beliefs are set to the null DS, ``x_t' = 0``, and only a
   new guidance moves them again. Holding is the null task.
+* **A bump is no guidance** (``min_guidance``; off in this class by default, 1 s in the
+  ``proposed`` controller's ``"offer"`` and ``"let-go"`` modes). A detected contact that no task
+  explained, in which the hand was on (the let-go test's low-passed force at least
+  ``release_force``) for less than ``min_guidance`` in all, returns the robot, once the force has
+  been off for ``release_time``, to the beliefs it had before the contact, and ends in no hold.
+  Why: a 40 N shove of 400 ms fills the tank (h 0.96), the shove fits no task, and the robot was
+  passive for the 2.5 s that h took to drain, then held where the shove had left it, 20-30 cm short
+  of the task it was running (``dist-shove-400ms-moving``). Nobody asked it to stop. A person who
+  guides to a place that is no task pushes for seconds; the shoves of the suite last at most
+  0.4 s (0.7 s of hand-on time with the low-pass's tail). While h is still up after a bump the
+  beliefs do not move; a new push re-arms the passive follower with fresh evidence, and the
+  hand-on times of one guidance add up, so a wobble that keeps h up ends in a hold as before.
 
 :attr:`TaskFitGate.beliefs` are the *effective* beliefs, the ones the robot acts on: the null DS
 while the gate is closed, the offer's mix while it offers, the adaptation's beliefs otherwise
@@ -77,8 +89,8 @@ while the gate is closed, the offer's mix while it offers, the adaptation's beli
 Why stability still holds: the gate only chooses, tick by tick, between the adaptation's convex
 combination of certified stable DS and the null DS, or scales that combination by ``assist`` in
 [0, 1] (a convex mix with the null DS, the same as beliefs ``assist b`` and ``1 - assist`` on the
-null task); each is a stable field (Appendix A.3), and the
-detector and the admittance law are untouched.
+null task); a bump's return restores an earlier such combination. Each is a stable field
+(Appendix A.3), and the detector and the admittance law are untouched.
 """
 
 from __future__ import annotations
@@ -134,6 +146,10 @@ class TaskFitGate:
         Longest offer (s, with ``assist < 1``): a task offered this long, whose field the force
         does not hold back by more than ``commit_oppose``, is committed to while the hand is still
         on. None (default): only the let-go commits.
+    min_guidance : float or None
+        Least hand-on time (s) of a detected contact that no task explained for its end to be a
+        hold; a shorter one is a bump, and the robot returns to the beliefs it had before it.
+        None (default) or 0: every such contact ends in a hold.
     """
 
     #: The controller passes h and the force to :meth:`step`.
@@ -158,6 +174,7 @@ class TaskFitGate:
         commit_oppose: float = 0.5,
         oppose_window: float | None = None,
         offer_time: float | None = None,
+        min_guidance: float | None = None,
     ):
         if not isinstance(adaptation, TaskAdaptation):
             raise ConfigError(f"adaptation: expected a TaskAdaptation, found {type(adaptation).__name__}")
@@ -178,6 +195,7 @@ class TaskFitGate:
             ("commit_oppose", commit_oppose),
             ("oppose_window", window if oppose_window is None else oppose_window),
             ("offer_time", 0.0 if offer_time is None else offer_time),
+            ("min_guidance", 0.0 if min_guidance is None else min_guidance),
         ):
             if not (math.isfinite(v) and v >= 0):
                 raise ConfigError(f"{name}: expected a number >= 0, found {v!r}")
@@ -190,6 +208,7 @@ class TaskFitGate:
         self.release_window = float(release_window)
         self.commit_oppose = float(commit_oppose)
         self.offer_time = None if offer_time is None else float(offer_time)
+        self.min_guidance = None if min_guidance is None else float(min_guidance)
         self._rel_dt = math.nan
         self._rel_alpha = 1.0
         self.h_guided = float(h_guided)
@@ -221,6 +240,10 @@ class TaskFitGate:
         self._along = 0.0
         self._light = 0.0
         self._offered = 0.0
+        self._hand_time = 0.0
+        self._off = 0.0
+        self._bump = False
+        self._prior: list[float] = []
         self.holding = self.adaptation.winner == 0
         self._out = [0.0] * (self.adaptation.dim or 0)
         return self
@@ -309,6 +332,9 @@ class TaskFitGate:
             self._F_lp = []                  # the low-pass starts at this guidance's first sample
             self._f_lp = self.release_force  # the hand is on: no let-go until the force says so
             self._along = 0.0
+            self._hand_time = self._off = 0.0
+            self._bump = False
+            self._prior = list(self.adaptation._b)   # what a bump returns to
         if not guided and self._guided:
             if self.offering and self._along < -self.commit_oppose:
                 self.explained = False    # h ends while a light force holds the offer back: decline
@@ -316,10 +342,10 @@ class TaskFitGate:
                 self.adaptation.reset(0)  # a detected guidance ends and no task explained it: hold
                 self.holding = True
             self.committed = True         # explained at the end, or never detected: the beliefs hold
-        self._passive_ok = guided and (h >= self.h_passive or self._passive_ok)
+        self._passive_ok = guided and not self._bump and (h >= self.h_passive or self._passive_ok)
         self._guided = guided
         ad = self.adaptation
-        xt = ad._step(xl, vl, dt, guided)
+        xt = ad._step(xl, vl, dt, guided and not self._bump)
         w = ad.winner
         if guided:
             if w != self._winner:  # a new winner must show its fit anew
@@ -329,13 +355,19 @@ class TaskFitGate:
                 self._offered = 0.0
             if fl is not None:
                 hand_on = True
-                if self.assist < 1.0:  # the let-go test (commit = "offer" or "let-go")
+                bumps = self.min_guidance is not None
+                if self.assist < 1.0 or bumps:  # the let-go test (commit = "offer" or "let-go")
                     self._lowpass_force(fl, ad._F[w] if w != 0 else None, dt)
-                    hand_on = self._f_lp >= self.release_force
-                if w != 0 and hand_on:
+                    on = self._f_lp >= self.release_force
+                    if self.assist < 1.0:
+                        hand_on = on
+                    if bumps and self._bump_over(on, dt):
+                        xt = ad._step(xl, vl, dt, False)   # the prior beliefs' field, this tick
+                if w != 0 and hand_on and not self._bump:
                     self._measure(ad._F[w], vl, fl, dt)
             self.explained = (
                 w != 0
+                and not self._bump
                 and self._seen >= self.evidence
                 and self._cos >= self.cos_fit
                 and self._oppose <= self.oppose_force
@@ -370,6 +402,29 @@ class TaskFitGate:
             out = xt
         self._out = out
         return out
+
+    def _bump_over(self, on: bool, dt: float) -> bool:
+        """Count this guidance's hand-on time; True on the tick a bump ends (``min_guidance``): the
+        gate was passive, no task explained the contact, the hand was on for less than
+        ``min_guidance`` and has now been off for ``release_time``. The beliefs return to those
+        before the contact."""
+        if self._bump:
+            if on:  # a new push while h is still up: a guidance again, with fresh evidence
+                self._bump = False
+                self._cos, self._oppose, self._seen = 0.0, 0.0, 0.0
+            return False
+        if on:
+            self._hand_time += dt
+            self._off = 0.0
+            return False
+        self._off += dt
+        if (self._passive_ok and not self.explained and self._off >= self.release_time
+                and self._hand_time < self.min_guidance):
+            self.adaptation._b = list(self._prior)
+            self._bump = True
+            self._passive_ok = False
+            return True
+        return False
 
     def _lowpass_force(self, F: list[float], f: list[float] | None, dt: float) -> None:
         """Low-pass the force vector (time constant ``release_window``, so sensor noise averages
