@@ -35,8 +35,8 @@ The paper's answer is to zero the sensor; :class:`BiasEstimator` does that and k
    is left alone, and so is a step while the arm's own force ripple is on the sensor (the
    simulated UR5 shows about 5 N at 8 Hz while it accelerates): it is then taken for a push. The
    noise is the mean absolute tick-to-tick change per axis
-   (``E|x_k - x_(k-1)| = 2 sigma / sqrt(pi)`` for white noise), measured during the zeroing and
-   then followed with a 1 s time constant over the changes that are not themselves jumps. With the
+   (``E|x_k - x_(k-1)| = 2 sigma / sqrt(pi)`` for white noise), measured during the zeroing (the
+   robot holds still, nobody touches the tool; without a zeroing it is taken as 0). With the
    session's sensor (0.5 N per axis) steps above 3.9 N are absorbed, with 1 N of noise above 7.8 N,
    with 2 N above 15.6 N; a smaller one is a force below the quiet tests' 3 N (learned at ``rate``)
    or, between 3 N and the threshold, still taken for a push. The step is fed to the detector for
@@ -75,8 +75,6 @@ from lfd_ds.errors import ConfigError
 
 __all__ = ["BiasEstimator", "bias_update"]
 
-#: Time constant of the noise estimate after the zeroing (s).
-_NOISE_TIME = 1.0
 _SQRT_PI_2 = math.sqrt(math.pi) / 2.0
 
 
@@ -218,7 +216,6 @@ class BiasEstimator:
         self.jump_force = float(jump_force)
         self.jump_noise = float(jump_noise)
         self._alpha = -math.expm1(-dt / filter_time)
-        self._noise_alpha = -math.expm1(-dt / _NOISE_TIME)
         self.reset()
 
     def reset(self) -> None:
@@ -227,7 +224,8 @@ class BiasEstimator:
         self._sum = [0.0] * self.dim
         self._k = 0
         self._prev: list[float] | None = None   # the last sample (for tick-to-tick changes)
-        self._dabs = [0.0] * self.dim           # mean absolute tick-to-tick change per axis (N)
+        self._dabs = [0.0] * self.dim           # the zeroing's mean absolute tick-to-tick change (N)
+        self._jump2 = self.jump_force ** 2      # the squared jump threshold (set by the zeroing)
         self._window: list[list[float]] | None = None   # residuals after a jump, while it is judged
         self._base: list[float] = []                    # the low-passed residual before the jump
         self.steps = 0                          # offset steps absorbed
@@ -266,23 +264,29 @@ class BiasEstimator:
             fs = [R[0][i] * force[0] + R[1][i] * force[1] + R[2][i] * force[2] for i in range(3)]
             fs = self.step(fs, h, energy, absorb=absorb)
             return [R[i][0] * fs[0] + R[i][1] * fs[1] + R[i][2] * fs[2] for i in range(3)]
-        prev = self._prev
-        self._prev = list(force)
         if self._k < self.startup_ticks:
-            self._k += 1
-            for i, f in enumerate(force):
-                self._sum[i] += f
-                if prev is not None:   # the zeroing's noise: the mean absolute change so far
-                    self._dabs[i] += (abs(f - prev[i]) - self._dabs[i]) / self._k
-            if self._k == self.startup_ticks:
-                m = self.max_bias
-                self.bias = [max(-m, min(m, s / self._k)) for s in self._sum]
+            self._zero(force)
             return [0.0] * self.dim  # nothing to detect while zeroing
         a = self._alpha
         bias, lp = self.bias, self._lp
         n = len(bias)
-        if self.step_ticks is not None and prev is not None:
-            self._watch_step(force, prev, h, energy)
+        if self.step_ticks is not None:
+            prev = self._prev
+            if prev is None:
+                self._prev = list(force)
+            elif self._window is not None:
+                self._judge_step(force)
+                prev[:] = force
+            else:
+                j2 = 0.0
+                for i in range(n):
+                    d = force[i] - prev[i]
+                    j2 += d * d
+                    prev[i] = force[i]
+                if j2 > self._jump2 and (h < self.h_quiet and energy < self.energy_quiet
+                                         and sum(x * x for x in lp) < self.quiet * self.quiet):
+                    self._window = [[force[i] - bias[i] for i in range(n)]]   # judge the next step_time
+                    self._base = list(lp)
         s2 = 0.0
         for i in range(n):
             li = lp[i] + a * (force[i] - bias[i] - lp[i])
@@ -300,35 +304,32 @@ class BiasEstimator:
                 bias[i] = b
         return [force[i] - bias[i] for i in range(n)]
 
-    def _watch_step(self, force: Sequence[float], prev: Sequence[float], h: float, energy: float) -> None:
-        """Step 4 of the module docstring: notice a jump, judge the window after it, absorb it."""
+    def _zero(self, force: Sequence[float]) -> None:
+        """One sample of the start-up zeroing: the offset's mean and the noise's tick-to-tick change."""
+        self._k += 1
+        prev = self._prev
+        for i, f in enumerate(force):
+            self._sum[i] += f
+            if prev is not None:
+                self._dabs[i] += (abs(f - prev[i]) - self._dabs[i]) / (self._k - 1)
+        self._prev = list(force)
+        if self._k == self.startup_ticks:
+            m = self.max_bias
+            self.bias = [max(-m, min(m, s / self._k)) for s in self._sum]
+            self._jump2 = max(self.jump_force, self.jump_noise * self.noise) ** 2
+
+    def _judge_step(self, force: Sequence[float]) -> None:
+        """Step 4 of the module docstring: collect the window after a jump; once full, absorb the
+        jump if the residual stayed flat at a new level."""
         n = len(force)
-        d = [force[i] - prev[i] for i in range(n)]
-        dabs = self._dabs
         win = self._window
-        if win is None:
-            jump2 = sum(x * x for x in d)
-            if jump2 > self.jump_force * self.jump_force:   # cheap test first; then the noise's
-                threshold = self.jump_noise * self.noise
-                quiet = (h < self.h_quiet and energy < self.energy_quiet
-                         and sum(x * x for x in self._lp) < self.quiet * self.quiet)
-                if jump2 > threshold * threshold and quiet:
-                    self._window = [[force[i] - self.bias[i] for i in range(n)]]
-                    self._base = list(self._lp)
-                    return
-            a = self._noise_alpha
-            for i in range(n):   # the noise follows the changes that are no jumps
-                ad = abs(d[i])
-                if ad < 4.0 * dabs[i] + 0.05:
-                    dabs[i] += a * (ad - dabs[i])
-            return
         win.append([force[i] - self.bias[i] for i in range(n)])
         if len(win) < self.step_ticks:
             return
         self._window = None
         k = len(win)
         half = k // 2
-        sigma = [_SQRT_PI_2 * x for x in dabs]   # per axis: E|x_k - x_(k-1)| = 2 sigma / sqrt(pi)
+        sigma = [_SQRT_PI_2 * x for x in self._dabs]   # per axis: E|x_k - x_(k-1)| = 2 sigma / sqrt(pi)
         level, spread2 = [], 0.0
         for i in range(n):
             col = [w[i] for w in win]
@@ -344,8 +345,7 @@ class BiasEstimator:
             return
         m = self.max_bias
         for i in range(n):
-            step = level[i] - self._base[i]
-            b = self.bias[i] + step
+            b = self.bias[i] + level[i] - self._base[i]
             b = m if b > m else (-m if b < -m else b)
             self._lp[i] -= b - self.bias[i]
             self.bias[i] = b
