@@ -243,10 +243,9 @@ def test_the_task_fit_keys_reach_the_gate_and_a_suite_can_set_them(tmp_path):
     assert (gate.assist, gate.offer_time) == (0.45, 0.5) and offer.task_fit_params == {"offer_time": 0.5}
     assert make_task(controller_config("proposed"), tasks, initial=sc.task).offer_time == 0.4  # "offer"
     assert make_task(controller_config("proposed-learned"), tasks, initial=sc.task).offer_time is None
-    assert make_task(controller_config("proposed"), tasks, initial=sc.task).min_guidance == 1.0  # BUMP_TIME
-    assert make_task(controller_config("proposed-learned"), tasks, initial=sc.task).min_guidance is None
-    no_bump = apply_control(controller_config("proposed"), ControlSpec.from_dict({"fit_min_guidance": 0}))
-    assert make_task(no_bump, tasks, initial=sc.task).min_guidance == 0.0
+    assert make_task(controller_config("proposed"), tasks, initial=sc.task).min_guidance is None  # off
+    bump = apply_control(controller_config("proposed"), ControlSpec.from_dict({"fit_min_guidance": 1.0}))
+    assert make_task(bump, tasks, initial=sc.task).min_guidance == 1.0
     learned = make_task(controller_config("proposed-learned"), tasks, initial=sc.task)
     assert math.isclose(learned.cos_fit, math.cos(math.radians(25.0)))      # LEARNED_TASK_FIT
     assert (learned.window, learned.evidence) == (0.25, 0.2)

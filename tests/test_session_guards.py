@@ -83,14 +83,14 @@ def test_task_fit_gate_holds_where_a_person_leaves_the_tool(task_models):
     assert off.goal_error_m[0] > 0.02 and off.wrong_switches[0] >= 1
 
 
-def test_a_shove_that_fits_no_task_does_not_stop_the_robot(task_models):
+def test_the_bump_rule_keeps_a_shoved_robot_on_its_task(task_models):
     # 40 N for 400 ms while the robot runs retreat: h fills, the shove fits no task; the bump rule
-    # returns the robot to retreat, without it the robot holds where the shove left it
+    # (off by default) returns the robot to retreat, without it the robot holds where it was shoved
     sc = load_scenario("scenarios/suites/default/dist-shove-400ms-moving.toml")
-    on = _run(task_models, sc, reference=False).metrics
+    bump = PROPOSED.replace(task_fit_params={"min_guidance": 1.0})
+    on = _run(task_models, sc, bump, reference=False).metrics
     assert on.false_detections == 1 and on.final_error_m[0] <= 0.01
-    no_rule = PROPOSED.replace(task_fit_params={"min_guidance": 0.0})
-    off = _run(task_models, sc, no_rule, reference=False).metrics
+    off = _run(task_models, sc, reference=False).metrics
     assert off.false_detections == 1 and off.final_error_m[0] > 0.1
 
 

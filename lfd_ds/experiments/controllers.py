@@ -59,8 +59,8 @@ The guards of the proposed controller (each can be switched off in its :class:`C
 * ``task_fit``: proactive only when a task explains the guidance, otherwise a passive follower
   that holds where the person left it; beliefs move only while someone guides; an explained task
   is offered (45 % of its field) for :data:`OFFER_TIME` or until the let-go before the robot
-  commits to it (``commit = "offer"``); a contact shorter than :data:`BUMP_TIME` that no task
-  explains returns the robot to its task instead of a hold (:mod:`lfd_ds.interaction.task_fit`);
+  commits to it (``commit = "offer"``) (:mod:`lfd_ds.interaction.task_fit`; ``[control]
+  fit_min_guidance`` turns on its bump rule, off by default);
 * ``adaptation_law = "matching"``: the velocity-matching belief update, which lets a committed
   robot switch to a similar task (:mod:`lfd_ds.interaction.adaptation`);
 * ``limits``: speed 0.5 m/s, acceleration 2 m/s^2 and the tasks' workspace box on every command
@@ -179,9 +179,6 @@ LET_GO_ASSIST = 0.45
 #: still on, unless the hand holds it back (chosen on seeds 0-4; README, "Offering a task before
 #: committing to it").
 OFFER_TIME = 0.4
-#: Shortest hand-on time (s) of an unexplained contact that ends in a hold, with ``commit = "offer"``
-#: or ``"let-go"``: a shorter one (a shove, a bump) returns the robot to the task it had.
-BUMP_TIME = 1.0
 #: The rotational half of ``wrench = "full"`` (see the module docstring): the detector's virtual
 #: inertia (kg m^2) and damping (N m s/rad) of A.6 eq. 48 with their limits (rad/s^2, rad/s) and the
 #: torque range (N m); the arm admittance's rotational part of eq. 47 (kg m^2, N m s/rad, rad/s);
@@ -549,8 +546,6 @@ def make_task(config: ControllerConfig, tasks, *, initial: str) -> TaskAdaptatio
     params = dict(config.task_fit_params)
     if config.commit == "offer":
         params.setdefault("offer_time", OFFER_TIME)
-    if config.commit != "explained":
-        params.setdefault("min_guidance", BUMP_TIME)
     return TaskFitGate(adaptation, assist=1.0 if config.commit == "explained" else LET_GO_ASSIST, **params)
 
 

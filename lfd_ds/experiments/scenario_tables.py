@@ -443,10 +443,11 @@ class ControlSpec:
         commits while the hand is still on (``offer_time``); None: the commit mode's own (0.4 s
         for "offer"; none for "let-go", where only the let-go commits).
     fit_min_guidance : float or None
-        With ``commit = "offer"`` or ``"let-go"``: the shortest hand-on time (s, >= 0) of a detected
-        contact that no task explained for it to end in a hold; a shorter one is a bump, and the
-        robot returns to the task it had (``min_guidance``); 0: every such contact holds; None: the
-        controller's own (1 s).
+        The shortest hand-on time (s, >= 0) of a detected contact that no task explained for it to
+        end in a hold; a shorter one is a bump, and the robot returns to the task it had
+        (``min_guidance``); None or 0: every such contact holds (the default). Off by default
+        because it cannot tell a 0.4 s shove from a 0.6 s push or a turn of the tool (README, "A
+        bump is no guidance").
     probe : bool or None
         Whether the guarded controllers (``proposed``, ``proposed-learned``; not ``paper``) probe
         every contact and follow it only when the force answers

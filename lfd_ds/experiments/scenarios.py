@@ -70,9 +70,9 @@ one line naming the file, the key, what was expected and what was found)::
     fit_offer_time = 0.4             # with "offer" or "let-go": commit after offering this long (s)
                                      # while the hand is on, unless it holds the offer back
                                      # (default: 0.4 s with "offer", none with "let-go")
-    fit_min_guidance = 1.0           # with "offer" or "let-go": an unexplained contact ends in a hold
-                                     # only if the hand was on this long (s); a shorter one is a bump
-                                     # and the robot returns to its task (0: every one holds)
+    fit_min_guidance = 1.0           # an unexplained contact ends in a hold only if the hand was on
+                                     # this long (s); a shorter one is a bump and the robot returns
+                                     # to its task (default: off, every one holds)
     probe = false                    # true: the guarded controllers probe every contact with a
                                      # 3.2 mm out-and-back motion, follow it only if the force answers
                                      # (interaction/probe_gate.py; force scenarios only)

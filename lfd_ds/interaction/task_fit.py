@@ -69,8 +69,8 @@ adds the missing case:
   while no task explains it leaves the robot where the person left it (a bump that only nudges h
   changes nothing): the beliefs are set to the null DS, ``x_t' = 0``, and only a
   new guidance moves them again. Holding is the null task.
-* **A bump is no guidance** (``min_guidance``; off in this class by default, 1 s in the
-  ``proposed`` controller's ``"offer"`` and ``"let-go"`` modes). A detected contact that no task
+* **A bump is no guidance** (``min_guidance``; off by default, also in the ``proposed``
+  controller; a scenario's ``[control] fit_min_guidance`` turns it on). A detected contact that no task
   explained, in which the hand was on (the let-go test's low-passed force at least
   ``release_force``) for less than ``min_guidance`` in all, returns the robot, once the force has
   been off for ``release_time``, to the beliefs it had before the contact, and ends in no hold.
@@ -81,6 +81,10 @@ adds the missing case:
   0.4 s (0.7 s of hand-on time with the low-pass's tail). While h is still up after a bump the
   beliefs do not move; a new push re-arms the passive follower with fresh evidence, and the
   hand-on times of one guidance add up, so a wobble that keeps h up ends in a hold as before.
+  Why it is off: on the held-out seeds 10-14 with 1 s it kept the shoved robot on its task (final
+  error 0 instead of 2-32 cm), but it took a person's 0.6 s push toward a task, and a turn of the
+  tool with torque and little force, for bumps too, and the robot drove back to the task it had
+  (21 runs of people and torque families lost, none won: README, "A bump is no guidance").
 
 :attr:`TaskFitGate.beliefs` are the *effective* beliefs, the ones the robot acts on: the null DS
 while the gate is closed, the offer's mix while it offers, the adaptation's beliefs otherwise
