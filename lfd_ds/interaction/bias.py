@@ -39,8 +39,12 @@ The paper's answer is to zero the sensor; :class:`BiasEstimator` does that and k
    robot holds still, nobody touches the tool; without a zeroing it is taken as 0). With the
    session's sensor (0.5 N per axis) steps above 3.9 N are absorbed, with 1 N of noise above 7.8 N,
    with 2 N above 15.6 N; a smaller one is a force below the quiet tests' 3 N (learned at ``rate``)
-   or, between 3 N and the threshold, still taken for a push. The step is fed to the detector for
-   ``step_time`` before it is absorbed, too short to fill the tank.
+   or, between 3 N and the threshold, still taken for a push (a sensitive tank, such as the
+   learned gate's, may detect a step near 3 N before ``rate`` has learned it). The step is fed to
+   the detector for ``step_time`` before it is absorbed, too short to fill the tank. A hand that
+   landed within one tick and then held perfectly still for ``step_time`` would be absorbed too,
+   and after its let-go the estimate's error would push like a force until the quiet test learns
+   it away at ``rate``; no simulated hand does that, a real one slapped onto the tool might.
 5. **Clamp.** ``|b_i| <= max_bias`` per axis (10 N): beyond that the offset is no offset (a
    broken sensor, a tool that should be declared as payload) and the estimate stops there.
 

@@ -75,7 +75,7 @@ adds the missing case:
   ``release_force``) for less than ``min_guidance`` in all, returns the robot, once the force has
   been off for ``release_time``, to the beliefs it had before the contact, and ends in no hold.
   Why: a 40 N shove of 400 ms fills the tank (h 0.96), the shove fits no task, and the robot was
-  passive for the 2.5 s that h took to drain, then held where the shove had left it, 20-30 cm short
+  passive for the 2.5 s that h took to drain, then held where the shove had left it, 23-32 cm short
   of the task it was running (``dist-shove-400ms-moving``). Nobody asked it to stop. A person who
   guides to a place that is no task pushes for seconds; the shoves of the suite last at most
   0.4 s (0.7 s of hand-on time with the low-pass's tail). While h is still up after a bump the
