@@ -24,8 +24,13 @@ from lfd_ds.commands._arm import (
 from lfd_ds.data.demos import DemoSet
 from lfd_ds.data.tasks import FRAME, load_task
 from lfd_ds.errors import ConfigError, DataError, RobotError
-from lfd_ds.experiments.controllers import controller_config
-from lfd_ds.experiments.kinesthetic import GripCues, record_guided, record_kinesthetic_demo, session_sensor
+from lfd_ds.experiments.kinesthetic import (
+    GripCues,
+    kinesthetic_config,
+    record_guided,
+    record_kinesthetic_demo,
+    session_sensor,
+)
 from lfd_ds.experiments.session import robot_limits
 from lfd_ds.robots.ft_sensor import FTSensorModel
 from lfd_ds.robots.ur5 import UR5Sim
@@ -73,7 +78,7 @@ def command_line(args: argparse.Namespace) -> str:
 
 def _kinesthetic_arm(args, task, choice, bar) -> tuple[list, list, dict, Exception | None, bool]:
     """Kinesthetic recording on a real arm: connect, check, ask, then one guided episode per demonstration."""
-    config = controller_config("proposed")
+    config = kinesthetic_config()
     limits = arm_limits(robot_limits(config, task.workspace), args.max_speed, task.workspace)
     config = config.replace(max_speed=min(config.max_speed, limits.max_speed), limits=limits)
     demos, infos, failure, interrupted = [], [], None, False
@@ -123,7 +128,7 @@ def run(args: argparse.Namespace) -> int:
             sim = UR5Sim(gui=args.gui, seed=args.seed, workspace=task.workspace, sensor=sensor)
             robot = sim
             if choice.kind == "emulator":
-                config = controller_config("proposed")
+                config = kinesthetic_config()
                 limits = robot_limits(config, task.workspace)
                 robot = EmulatedUR(UREmulator(sim, clock=choice.clock), limits=limits)
             with sim, robot:

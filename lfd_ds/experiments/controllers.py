@@ -490,8 +490,8 @@ def apply_control(config: ControllerConfig, control) -> ControllerConfig:
     ``fit_oppose_window`` to the controllers with the task-fit gate, when they run the task
     adaptation (the file's values over the controller's own ``task_fit_params``); ``probe`` to
     the guarded detector controllers (``proposed``, ``proposed-learned``; not ``paper``, the
-    method as published) on force scenarios (``wrench = "force"``).
-    Nothing set: ``config`` itself.
+    method as published) on force scenarios (``wrench = "force"``); ``bias_steps`` to the controllers
+    with the bias guard. Nothing set: ``config`` itself.
     """
     changes = {}
     if control.ds != config.ds:
@@ -518,6 +518,11 @@ def apply_control(config: ControllerConfig, control) -> ControllerConfig:
         changes["probe"] = control.probe
         changes["description"] = (f"{changes.get('description', config.description)}; "
                                   + ("probes every contact" if control.probe else "no probe"))
+    if (control.bias_steps is not None and config.bias_estimate
+            and control.bias_steps != config.bias_steps):
+        changes["bias_steps"] = control.bias_steps
+        changes["description"] = (f"{changes.get('description', config.description)}; "
+                                  + ("absorbs offset steps" if control.bias_steps else "no offset-step rule"))
     fit = control.task_fit
     if fit and config.task_fit and control.ds == "adaptive" and {**config.task_fit_params, **fit} != dict(
             config.task_fit_params):

@@ -3,9 +3,10 @@ on the grip.
 
 The arm runs the **guidance-gated admittance over the null DS**: the session's proposed
 controller (:func:`~lfd_ds.experiments.controllers.make_controller`, with its detector, admittance,
-spike filter, start-up zeroing and online bias estimate, and command limits with the task's
-workspace box) whose only task is the null DS, so the arm holds still unless a person guides it,
-and then follows the hand as a passive admittance. Recording is cued by the grip
+spike filter, start-up zeroing and online bias estimate (without its step rule), and command
+limits with the task's workspace box) whose only task is the null DS, so the arm holds still
+unless a person guides it, and then follows the hand as a passive admittance. Recording is cued
+by the grip
 (:class:`GripCues`), read from what the controller sees:
 
 * **grip detected**: the detector reports guidance (``h >= grip_h``); the demonstration begins at
@@ -43,8 +44,8 @@ from lfd_ds.experiments.scenarios import SensorSpec
 from lfd_ds.robots.base import Robot, SimulatedRobot
 from lfd_ds.robots.ft_sensor import FTSensorModel
 
-__all__ = ["GripCues", "session_sensor", "guidance_controller", "record_guided", "record_kinesthetic_demo",
-           "DEMONSTRATOR", "PERSON_START", "END_TOLERANCE"]
+__all__ = ["GripCues", "session_sensor", "kinesthetic_config", "guidance_controller", "record_guided",
+           "record_kinesthetic_demo", "DEMONSTRATOR", "PERSON_START", "END_TOLERANCE"]
 
 #: What makes a simulated person a careful demonstrator: it puts the tool on the target (within
 #: 5 mm) before it lets go, and does not give up for 30 s.
@@ -98,10 +99,20 @@ def session_sensor() -> FTSensorModel:
                          torque_bias=s.torque_zeroing)
 
 
+def kinesthetic_config() -> ControllerConfig:
+    """The session's ``"proposed"`` controller without the bias guard's step rule.
+
+    A grip is what kinesthetic recording waits for: a hand that grabs the tool and pushes within
+    one tick, then holds still, looks like an offset step, and if it were absorbed the let-go would
+    leave the estimate's error pushing the arm."""
+    return controller_config("proposed").replace(bias_steps=False)
+
+
 def guidance_controller(dt: float, task: Task, config: ControllerConfig | None = None):
-    """The guidance-gated admittance over the null DS: ``config`` (default the session's
-    ``"proposed"``) with the null DS as its task and ``task``'s workspace box in its limits."""
-    cfg = controller_config("proposed") if config is None else config
+    """The guidance-gated admittance over the null DS: ``config`` (default
+    :func:`kinesthetic_config`) with the null DS as its task and ``task``'s workspace box in its
+    limits."""
+    cfg = kinesthetic_config() if config is None else config
     return make_controller(cfg, NullDS(3), dt, workspace=task.workspace)
 
 

@@ -453,6 +453,10 @@ class ControlSpec:
         every contact and follow it only when the force answers
         (:class:`~lfd_ds.interaction.probe_gate.ProbeGate`); None: the controller's own (off).
         Force scenarios only: with ``wrench = "full"`` it is ignored.
+    bias_steps : bool or None
+        Whether the guarded controllers' bias estimate absorbs an offset step between two samples
+        (``ControllerConfig.bias_steps``); None: the controller's own (on). Off for a cell where
+        people slap the tool and then hold it still (README, "An offset step is no push").
     """
 
     ds: str = "adaptive"
@@ -466,10 +470,11 @@ class ControlSpec:
     fit_offer_time: float | None = None
     fit_min_guidance: float | None = None
     probe: bool | None = None
+    bias_steps: bool | None = None
 
     #: keys left out of :meth:`Scenario.as_dict` at their default (None)
     OPTIONAL = ("commit", "fit_angle", "fit_window", "fit_evidence", "fit_oppose_window", "fit_offer_time",
-                "fit_min_guidance", "probe")
+                "fit_min_guidance", "probe", "bias_steps")
 
     @classmethod
     def from_dict(cls, data, where: str = "control") -> ControlSpec:
@@ -493,6 +498,8 @@ class ControlSpec:
                 object.__setattr__(self, key, w.number(key, getattr(self, key), low=0.0))
         if self.probe is not None and not isinstance(self.probe, bool):
             raise w.fail("probe", "true or false", self.probe)
+        if self.bias_steps is not None and not isinstance(self.bias_steps, bool):
+            raise w.fail("bias_steps", "true or false", self.bias_steps)
 
     @property
     def task_fit(self) -> dict:

@@ -73,6 +73,8 @@ one line naming the file, the key, what was expected and what was found)::
     fit_min_guidance = 1.0           # an unexplained contact ends in a hold only if the hand was on
                                      # this long (s); a shorter one is a bump and the robot returns
                                      # to its task (default: off, every one holds)
+    bias_steps = true                # the guarded controllers' bias estimate absorbs an offset step
+                                     # between two samples (false: off)
     probe = false                    # true: the guarded controllers probe every contact with a
                                      # 3.2 mm out-and-back motion, follow it only if the force answers
                                      # (interaction/probe_gate.py; force scenarios only)
