@@ -24,6 +24,7 @@ from lfd_ds.commands._arm import (
 from lfd_ds.data.demos import DemoSet
 from lfd_ds.data.tasks import FRAME, load_task
 from lfd_ds.errors import ConfigError, DataError, RobotError
+from lfd_ds.experiments.controllers import controller_config
 from lfd_ds.experiments.kinesthetic import (
     GripCues,
     kinesthetic_config,
@@ -128,7 +129,7 @@ def run(args: argparse.Namespace) -> int:
             sim = UR5Sim(gui=args.gui, seed=args.seed, workspace=task.workspace, sensor=sensor)
             robot = sim
             if choice.kind == "emulator":
-                config = kinesthetic_config()
+                config = controller_config("proposed")
                 limits = robot_limits(config, task.workspace)
                 robot = EmulatedUR(UREmulator(sim, clock=choice.clock), limits=limits)
             with sim, robot:

@@ -78,9 +78,10 @@ adds the missing case:
   passive for the 2.5 s that h took to drain, then held where the shove had left it, 23-32 cm short
   of the task it was running (``dist-shove-400ms-moving``). Nobody asked it to stop. A person who
   guides to a place that is no task pushes for seconds; the shoves of the suite last at most
-  0.4 s (0.7 s of hand-on time with the low-pass's tail). While h is still up after a bump the
-  beliefs do not move; a new push re-arms the passive follower with fresh evidence, and the
-  hand-on times of one guidance add up, so a wobble that keeps h up ends in a hold as before.
+  0.4 s (0.46 s of hand-on time as counted here, traced on seed 10; a 0.6 s push: 0.43 s).
+  While h is still up after a bump the beliefs do not move; a new push re-arms the passive
+  follower with fresh evidence, and the hand-on times of one guidance add up, so a wobble that
+  keeps h up ends in a hold as before.
   Why it is off: on the held-out seeds 10-14 with 1 s it kept the shoved robot on its task (final
   error 0 instead of 2-32 cm), but it took a person's 0.6 s push toward a task, and a turn of the
   tool with torque and little force, for bumps too, and the robot drove back to the task it had
