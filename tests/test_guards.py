@@ -186,6 +186,15 @@ def test_a_ramp_a_pulse_and_a_vibration_are_no_offset_step():
         assert be.steps == 0 and abs(be.bias[0]) < 0.3, name
 
 
+def test_a_non_finite_sample_after_a_jump_is_never_absorbed():
+    # without the spike filter in front, a NaN can reach the estimator while it judges a jump
+    F = _noisy(1000)
+    F[500:] += [0.0, -5.0, 0.0]
+    F[503, 1] = np.nan
+    be, _ = _run_bias(F)
+    assert all(np.isfinite(be.bias)) and be.steps == 0
+
+
 def test_the_jump_threshold_scales_with_the_sensor_noise():
     F = _noisy(2000, sigma=2.0)
     F[500:, 1] += 5.0                            # a 5 N step inside 2 N of noise per axis

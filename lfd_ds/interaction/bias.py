@@ -341,11 +341,11 @@ class BiasEstimator:
             first, second = sum(col[:half]) / half, sum(col[half:]) / (k - half)
             var = sum((c - mean) ** 2 for c in col) / (k - 1)
             se = sigma[i] * math.sqrt(1.0 / half + 1.0 / (k - half))
-            if abs(second - first) > 4.0 * se + 0.1 or var > (2.0 * sigma[i] + 0.1) ** 2:
-                return     # not flat: a ramp, a pulse that returns, a vibration
+            if not (abs(second - first) <= 4.0 * se + 0.1 and var <= (2.0 * sigma[i] + 0.1) ** 2):
+                return     # not flat (a ramp, a pulse that returns, a vibration), or not finite
             level.append(mean)
             spread2 += (mean - self._base[i]) ** 2
-        if spread2 < self.jump_force * self.jump_force:
+        if not spread2 >= self.jump_force * self.jump_force:
             return
         m = self.max_bias
         for i in range(n):
