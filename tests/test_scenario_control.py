@@ -11,6 +11,7 @@ import pytest
 from lfd_ds import ConfigError, load_tasks
 from lfd_ds.experiments.campaign import load_suite
 from lfd_ds.experiments.controllers import CONTROLLERS, ROTATION, apply_control, controller_config, make_task
+from lfd_ds.experiments.detection import recording_controller
 from lfd_ds.experiments.scenarios import ControlSpec, Scenario, load_scenario
 from lfd_ds.experiments.trial import draw_trial
 from lfd_ds.interaction.fixed_task import FixedTask
@@ -200,7 +201,7 @@ def test_commit_let_go_reaches_the_task_fit_gate_and_a_suite_can_set_it(tmp_path
     assert (default_gate.assist, default_gate.offer_time) == (LET_GO_ASSIST, OFFER_TIME)
     explained = apply_control(controller_config("proposed"), ControlSpec.from_dict({"commit": "explained"}))
     assert make_task(explained, tasks, initial=sc.task).assist == 1.0          # commit at once
-    assert make_task(controller_config("proposed-learned"), tasks, initial=sc.task).assist == 1.0
+    assert make_task(controller_config("proposed-learned"), tasks, initial=sc.task).assist == LET_GO_ASSIST
     assert apply_control(controller_config("paper"), sc.control).commit == "explained"  # no gate there
     with pytest.raises(ConfigError, match="commit"):
         ControlSpec.from_dict({"commit": "later"})
@@ -235,15 +236,15 @@ def test_the_task_fit_keys_reach_the_gate_and_a_suite_can_set_them(tmp_path):
     assert math.isclose(default.cos_fit, math.cos(math.radians(20.0)))
     assert (default.window, default.evidence) == (0.5, 0.3)
     ow = apply_control(controller_config("proposed-learned"),
-                       ControlSpec.from_dict({"fit_angle": 20.0, "fit_oppose_window": 0.25}))
-    assert ow.task_fit_params == {"fit_angle": 20.0, "window": 0.25, "evidence": 0.2, "oppose_window": 0.25}
+                       ControlSpec.from_dict({"fit_angle": 22.0, "fit_oppose_window": 0.25}))
+    assert ow.task_fit_params == {"fit_angle": 22.0, "oppose_window": 0.25}
     assert make_task(ow, tasks, initial=sc.task).oppose_window == 0.25
     offer = apply_control(controller_config("proposed"),
                           ControlSpec.from_dict({"commit": "let-go", "fit_offer_time": 0.5}))
     gate = make_task(offer, tasks, initial=sc.task)
     assert (gate.assist, gate.offer_time) == (0.45, 0.5) and offer.task_fit_params == {"offer_time": 0.5}
     assert make_task(controller_config("proposed"), tasks, initial=sc.task).offer_time == 0.4  # "offer"
-    assert make_task(controller_config("proposed-learned"), tasks, initial=sc.task).offer_time is None
+    assert make_task(controller_config("proposed-learned"), tasks, initial=sc.task).offer_time == 0.4
     assert make_task(controller_config("proposed"), tasks, initial=sc.task).min_guidance is None  # off
     steps_off = apply_control(controller_config("proposed"), ControlSpec.from_dict({"bias_steps": False}))
     assert steps_off.bias_steps is False and controller_config("proposed").bias_steps is True
@@ -251,8 +252,10 @@ def test_the_task_fit_keys_reach_the_gate_and_a_suite_can_set_them(tmp_path):
     bump = apply_control(controller_config("proposed"), ControlSpec.from_dict({"fit_min_guidance": 1.0}))
     assert make_task(bump, tasks, initial=sc.task).min_guidance == 1.0
     learned = make_task(controller_config("proposed-learned"), tasks, initial=sc.task)
-    assert math.isclose(learned.cos_fit, math.cos(math.radians(25.0)))      # LEARNED_TASK_FIT
-    assert (learned.window, learned.evidence) == (0.25, 0.2)
+    assert math.isclose(learned.cos_fit, math.cos(math.radians(20.0)))      # proposed's gate, whole
+    assert (learned.window, learned.evidence, learned.assist) == (0.5, 0.3, 0.45)
+    pinned = make_task(recording_controller(), tasks, initial=sc.task)      # the classifier's data
+    assert math.isclose(pinned.cos_fit, math.cos(math.radians(25.0))) and pinned.assist == 1.0
     assert "task_fit" not in controller_config("proposed").as_dict()          # earlier rows print as before
     assert apply_control(controller_config("paper"), sc.control).task_fit_params == {}   # no gate there
     with pytest.raises(ConfigError, match="task_fit_params"):

@@ -35,3 +35,21 @@ def test_a_400_ms_shove_moves_the_tank_robot_and_not_the_gated_one(task_models):
         out[name] = res.metrics
     assert out["proposed"].false_detections >= 1 and out["proposed"].max_deviation_m > 0.005
     assert out["proposed-learned"].false_detections == 0 and out["proposed-learned"].max_deviation_m <= 0.005
+
+
+@pytest.mark.sim
+def test_the_learned_controller_leaves_a_place_that_is_no_task_alone(task_models):
+    """A person guides the tool to a point that is no task (left, mid-height). With proposed's
+    task-fit gate and its offer, proposed-learned makes no wrong switch and leaves the tool where it
+    was put; with the gate's earlier values (25 degrees, 0.25 s, 0.2 s) committing at once, as it
+    had them before, it switched to reach-left on the way (every tuning and held-out seed)."""
+    _, models, tasks = task_models
+    sc = load_scenario("scenarios/suites/default/people-offtask-left-mid-height.toml")
+    learned = controller_config("proposed-learned")
+    now = run_session(sc, seed=0, models=models, tasks=tasks, controller=learned, reference=False).metrics
+    assert sum(now.wrong_switches) == 0, now.wrong_switches
+    assert now.goal_error_m[0] <= 0.02, now.goal_error_m
+    before = learned.replace(task_fit_params={"fit_angle": 25.0, "window": 0.25, "evidence": 0.2},
+                             commit="explained")
+    old = run_session(sc, seed=0, models=models, tasks=tasks, controller=before, reference=False).metrics
+    assert sum(old.wrong_switches) >= 1

@@ -164,7 +164,8 @@ CONTROLLERS = {
                 "robustness guards: spike filter, bias estimate, task-fit gate (a task is offered 0.4 s "
                 "before it is committed to), matching law, command limits",
     "proposed-learned": "the proposed controller with the learned guidance gate on a more sensitive tank "
-                        "(h_eff = h p(guidance), lfd_ds.interaction.learned_detector)",
+                        "(h_eff = h p(guidance), lfd_ds.interaction.learned_detector); the same task-fit "
+                        "gate and offer",
     "paper": "the paper's method as published: detector + admittance (M 6, D 60) + task adaptation, "
              "x_d = x_t + x_a (eq. 12), no guards",
     "admittance-low": "fixed admittance M 6, D 20 (h = 1, no detection) + task adaptation",
@@ -201,14 +202,16 @@ LEARNED_GATE = {"p_on": 0.7, "p_off": 0.3, "rise_time": 0.1, "fall_time": 0.1, "
                 "rearm_time": 0.6, "latch_time": 0.1, "close_time": 0.0}
 #: Continuous-time gain of the proposed controller's (matching-law) task adaptation (s/m^2).
 PROPOSED_GAIN = 100.0
-#: The task-fit gate of ``proposed-learned``: the gate's earlier values (25 degrees, a 0.25 s
-#: average, 0.2 s of evidence), not its defaults (20, 0.5, 0.3). With the defaults, on the tuning
-#: seeds 0-4, the learned gate dropped h while a person held back a robot that had committed to
-#: a task near their goal; the stiff robot dragged the hand 5 cm on, and when h rose again the
-#: person's push back toward the goal fitted retreat, which the slower (0.5 s) average of the
-#: opposing force did not reject before the let-go: the robot drove 208 mm off in 4 of 5 runs
-#: (README, "The task-fit gate's angle").
-LEARNED_TASK_FIT = {"fit_angle": 25.0, "window": 0.25, "evidence": 0.2}
+#: ``proposed-learned`` takes ``proposed``'s task-fit gate whole: its values (20 degrees, a 0.5 s
+#: average, 0.3 s of evidence) and its offer (``commit = "offer"``). It used to keep the gate's
+#: earlier values (25 degrees, 0.25 s, 0.2 s) and commit at once, because with the stricter values
+#: alone, committing at once, the learned gate dropped h while a person held back a robot that had
+#: committed to a task near their goal, and the robot drove 208 mm off in 4 of 5 tuning runs. The
+#: offer removes that case (a task held back is declined, not committed to). Chosen on seeds 0-4
+#: of the people, switch, fig13 and delay scenarios (100 runs each): 77 runs met every target with
+#: the earlier values, 80 with them and the offer, 83 with 20 degrees, 0.25 s, 0.2 s and the offer,
+#: 85 with the whole gate; on the held-out seeds 10-14, 291 of 320 against 274 (README, "The
+#: learned controller offers a task too").
 
 
 @dataclass(frozen=True)
@@ -253,7 +256,7 @@ class ControllerConfig:
     task_fit_params : dict
         Arguments of the task-fit gate other than its defaults (``fit_angle``, ``window``,
         ``evidence``, ``oppose_window``; a scenario's ``[control] fit_angle``, ``fit_window``,
-        ``fit_evidence``, ``fit_oppose_window``), for example :data:`LEARNED_TASK_FIT`.
+        ``fit_evidence``, ``fit_oppose_window``), for example ``{"fit_angle": 25.0}``.
     limits : CommandLimits or None
         Speed and acceleration limits on every command (the workspace box comes from the tasks).
     bias_steps : bool
@@ -403,14 +406,14 @@ def controller_config(name: str, adaptation_gain: float | None = None) -> Contro
         learned = name == "proposed-learned"
         if learned:
             common.update(detector_kind="learned", classifier=str(default_classifier_path()),
-                          gate=LEARNED_GATE, task_fit_params=LEARNED_TASK_FIT)
+                          gate=LEARNED_GATE)
         # the matching law's raw updates scale with the squared speed of the fields, which are slow
         # (0.05-0.1 m/s) near the starts of the learned tasks: a larger gain than the authors' law
         # needs lets a similar task win within 1-1.6 s of guidance (tuned on seeds 0-2)
         common["adaptation_gain"] = PROPOSED_GAIN if adaptation_gain is None else float(adaptation_gain)
         return ControllerConfig(kind="detector", detector=LEARNED_TANK if learned else DETECTOR,
                                 admittance=ADMITTANCE, max_speed=0.5, spike_filter=True, bias_estimate=True,
-                                task_fit=True, commit="explained" if learned else "offer",
+                                task_fit=True, commit="offer",
                                 adaptation_law="matching",
                                 limits=CommandLimits(max_speed=0.5, max_acceleration=2.0), **common)
     if name == "paper":

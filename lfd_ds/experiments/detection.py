@@ -27,7 +27,7 @@ from joblib import Parallel, delayed
 from lfd_ds.data.wrench_logs import load_wrench_log
 from lfd_ds.errors import ConfigError, DataError
 from lfd_ds.experiments.campaign import load_suite, worker_models
-from lfd_ds.experiments.controllers import DETECTOR, LEARNED_TASK_FIT, ControllerConfig, controller_config
+from lfd_ds.experiments.controllers import DETECTOR, ControllerConfig, controller_config
 from lfd_ds.experiments.report.metrics import contact_mask
 from lfd_ds.experiments.scenarios import Scenario
 from lfd_ds.experiments.session import run_trial
@@ -69,7 +69,7 @@ UNTRAINED_FAMILIES = ("sensor: offset step",)
 #: The task-fit gate's values of the controller that records the labelled sessions (see
 #: :func:`recording_controller`): the earlier values, which ``proposed`` had when the shipped
 #: classifier's data were recorded.
-RECORDING_TASK_FIT = dict(LEARNED_TASK_FIT)
+RECORDING_TASK_FIT = {"fit_angle": 25.0, "window": 0.25, "evidence": 0.2}
 #: Seeds of the training data and of the evaluation (no campaign reports them).
 TRAIN_SEEDS = (100, 101)
 EVAL_SEEDS = (200, 201)

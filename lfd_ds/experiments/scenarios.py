@@ -59,8 +59,8 @@ one line naming the file, the key, what was expected and what was found)::
                                      # rotational admittance and an orientation DS
     commit = "offer"                 # the task-fit gate (guarded controllers) commits to a task
                                      # that explains the guidance after offering 45 % of its field
-                                     # for 0.4 s or at the let-go ("offer", proposed's default), at
-                                     # once ("explained"; proposed-learned's) or only at the let-go
+                                     # for 0.4 s or at the let-go ("offer", the default of both
+                                     # proposed controllers), at once ("explained") or only at the let-go
                                      # ("let-go")
     fit_angle = 20.0                 # the task-fit gate: a task explains a guidance when the motion
     fit_window = 0.5                 # stays within fit_angle degrees of its field, averaged with
