@@ -382,7 +382,7 @@ def test_the_shipped_classifier_was_recorded_with_the_recording_controller():
     cfg = recording_controller()
     assert cfg.name == "proposed" and cfg.detector_kind == "tank" and not cfg.probe
     assert dict(cfg.task_fit_params) == RECORDING_TASK_FIT
-    # proposed's own gate has moved on since (README, "The task-fit gate's angle")
+    # proposed's own gate has moved on since (docs/guards.md, "The task-fit gate's angle")
     assert dict(controller_config("proposed").task_fit_params) != RECORDING_TASK_FIT
 
 

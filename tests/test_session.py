@@ -141,7 +141,7 @@ def test_comparison_shows_the_trade_off(trained, short_runs, tmp_path):
     assert all(f"| {name} |" in md for name in results)
     # stiff without detection: the person works much harder (or does not get the task across);
     # 1.67 times on this seed (2.2 times before the task-fit gate waited for a closer fit, which
-    # costs the person of this scenario 11.3 -> 15.1 N s: README, "The task-fit gate's angle")
+    # costs the person of this scenario 11.3 -> 15.1 N s: docs/guards.md, "The task-fit gate's angle")
     high = results["admittance-high"].metrics
     assert (high.human_impulse_total_Ns > 1.5 * results["proposed"].metrics.human_impulse_total_Ns
             or high.recognized_at_release != ["reach-left"])

@@ -177,7 +177,7 @@ KINDS = ("detector", "fixed-admittance", "fixed-impedance")
 #: (below 0.5, so the largest belief stays the null DS until the robot commits).
 LET_GO_ASSIST = 0.45
 #: Longest offer with ``commit = "offer"`` (s): the task is committed to after it even if the hand is
-#: still on, unless the hand holds it back (chosen on seeds 0-4; README, "Offering a task before
+#: still on, unless the hand holds it back (chosen on seeds 0-4; docs/guards.md, "Offering a task before
 #: committing to it").
 OFFER_TIME = 0.4
 #: The rotational half of ``wrench = "full"`` (see the module docstring): the detector's virtual
@@ -197,7 +197,7 @@ LEARNED_TANK = {**DETECTOR, "tank_size": 1.0, "trigger": 0.5, "dissipation": 1.5
 #: close times (s). Tank and gate as chosen by ``lfd-ds tune --delay 0.9 --classifier ...`` on the
 #: training logs (seeds 100-101, no slow wobble; README, "Learned guidance detection"). A close time
 #: of 0.1 s helps hesitant people and similar-task switches but doubles what a slow wobble drags the
-#: robot (README, "The close time"), so it is off.
+#: robot (docs/learned-detection.md, "The close time"), so it is off.
 LEARNED_GATE = {"p_on": 0.7, "p_off": 0.3, "rise_time": 0.1, "fall_time": 0.1, "confirm_time": 0.3,
                 "rearm_time": 0.6, "latch_time": 0.1, "close_time": 0.0}
 #: Continuous-time gain of the proposed controller's (matching-law) task adaptation (s/m^2).
@@ -210,8 +210,8 @@ PROPOSED_GAIN = 100.0
 #: offer removes that case (a task held back is declined, not committed to). Chosen on seeds 0-4
 #: of the people, switch, fig13 and delay scenarios (100 runs each): 77 runs met every target with
 #: the earlier values, 80 with them and the offer, 83 with 20 degrees, 0.25 s, 0.2 s and the offer,
-#: 85 with the whole gate; on the held-out seeds 10-14, 291 of 320 against 274 (README, "The
-#: learned controller offers a task too").
+#: 85 with the whole gate; on the held-out seeds 10-14, 291 of 320 against 274
+#: (docs/learned-detection.md, "The learned controller offers a task too").
 
 
 @dataclass(frozen=True)

@@ -446,8 +446,8 @@ class ControlSpec:
         The shortest hand-on time (s, >= 0) of a detected contact that no task explained for it to
         end in a hold; a shorter one is a bump, and the robot returns to the task it had
         (``min_guidance``); None or 0: every such contact holds (the default). Off by default
-        because it cannot tell a 0.4 s shove from a 0.6 s push or a turn of the tool (README, "A
-        bump is no guidance").
+        because it cannot tell a 0.4 s shove from a 0.6 s push or a turn of the tool
+        (docs/guards.md, "A bump is no guidance").
     probe : bool or None
         Whether the guarded controllers (``proposed``, ``proposed-learned``; not ``paper``) probe
         every contact and follow it only when the force answers
@@ -456,7 +456,7 @@ class ControlSpec:
     bias_steps : bool or None
         Whether the guarded controllers' bias estimate absorbs an offset step between two samples
         (``ControllerConfig.bias_steps``); None: the controller's own (on). Off for a cell where
-        people slap the tool and then hold it still (README, "An offset step is no push").
+        people slap the tool and then hold it still (docs/guards.md, "An offset step is no push").
     """
 
     ds: str = "adaptive"

@@ -93,14 +93,14 @@ __all__ = ["ProbeGate", "probe_axis", "lock_in_answer", "PROBE_GATE"]
 #: (N), the answer threshold (N s/m; the open-loop study's gap lies between 6.2 and 14), the
 #: re-arming and retry times (s), the gate's and the force filter's time constants (s), the inner
 #: h that lets a rejected contact end, the early-verdict factor. Chosen on seeds 0-1 of 11
-#: campaign scenarios (README, "Probing in the closed loop"). The probes per contact (the first and
+#: campaign scenarios (docs/probing.md). The probes per contact (the first and
 #: one retry: every misjudged hand of the earlier held-out campaign was followed at its first
 #: retry), the window of whole periods (two, against one: one period misjudged hands and once
 #: took an offset step for a hand) and no early verdict (after one period a force step and the
 #: arm's settling answered like a hand) were set later, on seeds 0-2 of 14 scenarios.
 #: The onset and release forces scale with the sensor's noise (``noise_onset``, ``noise_off``: multiples
 #: of the smoothed force's noise; ``noise_time``: the noise estimate's time constant, s); set on
-#: seeds 0-4 (README, "Probing in the closed loop").
+#: seeds 0-4 (docs/probing.md).
 PROBE_GATE = {"amplitude": 0.03, "frequency": 3.0, "window": 0.5, "onset_force": 1.5, "off_force": 0.75,
               "threshold": 10.0, "rearm": 0.6, "retry": 1.5, "gate_time": 0.02, "smoothing": 0.05,
               "rearm_h": 0.1, "early_factor": None, "max_probes": 2, "noise_onset": 4.5, "noise_off": 3.0,

@@ -18,7 +18,7 @@ adds the missing case:
   average has a time constant ``window`` of 0.5 s and needs ``evidence`` of 0.3 s.
 
   Why these values (chosen on seeds 0-4 of the people, switch and fig13 scenarios of the default
-  suite; README, "The task-fit gate's angle"): at first they were 25 degrees, 0.25 s and 0.2 s.
+  suite; docs/guards.md, "The task-fit gate's angle"): at first they were 25 degrees, 0.25 s and 0.2 s.
   Then a person who guided the tool to a point 10-20 cm beside a task's attractor moved, over the
   last part of the way, within 20-25 degrees of that task's field; the robot committed, pulled,
   and was held back (a wrong switch in 15 of 20 runs). A person who first heads off toward a decoy
@@ -59,7 +59,7 @@ adds the missing case:
   task nobody wanted. Committing at the let-go leaves the choice with the person, who feels the
   offered task pull and either lets go (it is the task) or holds the tool back (the task no longer
   explains the guidance, and the robot holds where it is left). ``assist = 1`` (the default)
-  commits as soon as the task explains the guidance. The cost is measured, not assumed (README,
+  commits as soon as the task explains the guidance. The cost is measured, not assumed (docs/guards.md,
   "Offering a task before committing to it"): with no ``offer_time`` an impatient person who lets
   go as soon as the robot carries the tool (the partial demonstration of Fig. 13) no longer feels
   it carry at 45 %, and a similar-task switch is recognised only at the let-go; with 0.4 s, Fig. 13
@@ -85,7 +85,7 @@ adds the missing case:
   Why it is off: on the held-out seeds 10-14 with 1 s it kept the shoved robot on its task (final
   error 0 instead of 2-32 cm), but it took a person's 0.6 s push toward a task, and a turn of the
   tool with torque and little force, for bumps too, and the robot drove back to the task it had
-  (21 runs of people and torque families lost, none won: README, "A bump is no guidance").
+  (21 runs of people and torque families lost, none won: docs/guards.md, "A bump is no guidance").
 
 :attr:`TaskFitGate.beliefs` are the *effective* beliefs, the ones the robot acts on: the null DS
 while the gate is closed, the offer's mix while it offers, the adaptation's beliefs otherwise

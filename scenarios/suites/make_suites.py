@@ -6,10 +6,10 @@ Each family has several levels; every scenario starts like ``short``: the robot 
 its start box, and (in most) a person guides it to reach-left at about 5.5 s.
 
 ``python scenarios/suites/make_suites.py --control commit=let-go --out DIR`` writes instead the
-default suite with that ``[control]`` key set in every file, into ``DIR`` (the README's "Committing
-at the let-go" campaign). ``--control`` may be given more than once; a number, true or false is
-written as such (``--control fit_angle=25``, ``--control probe=true``). ``--only NAME,NAME``
-writes only those scenarios.
+default suite with that ``[control]`` key set in every file, into ``DIR`` (the let-go campaign of
+docs/guards.md, "Offering a task before committing to it"). ``--control`` may be given more than
+once; a number, true or false is written as such (``--control fit_angle=25``, ``--control
+probe=true``). ``--only NAME,NAME`` writes only those scenarios.
 """
 
 from __future__ import annotations
