@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import json
+import platform
 
+import numpy as np
 import pytest
 
 from lfd_ds.cli import main
 from lfd_ds.experiments.campaign import campaign_runs, load_suite, read_rows, run_campaign
-from lfd_ds.experiments.report.campaign import summarize, to_markdown
+from lfd_ds.experiments.report.campaign import environment_note, summarize, to_markdown
 
 pytestmark = pytest.mark.sim
 
@@ -66,6 +68,9 @@ def test_rows_resume_and_crashes(tmp_path, task_models):
     assert by["c"]["error"] and "reach-up" in by["c"]["error"] and by["c"]["passed"] is False
     assert by["a"]["error"] is None and by["a"]["parameters"]["name"] == "paper"
     assert by["b"]["targets"]["false_detections"] is False  # a 6 N offset, the paper's method
+    # every row names the software it was computed with, a crashed one too
+    assert all(r["environment"]["numpy"] == np.__version__ for r in res.rows)
+    assert by["c"]["environment"]["python"] == platform.python_version()
     # re-running skips what is there; a lost row (and a truncated last line) is run again
     again = run_campaign(runs, out, models_dir=folder, jobs=1)
     assert again.ran == 0 and again.skipped == 3
@@ -132,3 +137,22 @@ def test_cli_writes_the_summary_table_and_figure(tmp_path, task_models, capsys):
     ).read_text()
     assert main(["campaign", "--suite", "nope", "--out", str(out)]) == 1
     assert main(["campaign", "--suite", "smoke", "--controller", "best", "--out", str(out)]) == 1
+
+
+def test_the_summary_says_when_rows_come_from_two_software_environments():
+    def row(seed, env):
+        return {"scenario": "a", "family": "f", "level": "l", "seed": seed, "controller": "proposed",
+                "passed": True, "failed_targets": [], "metrics": None, "wall_s": 1.0,
+                **({"environment": env} if env is not None else {})}
+
+    here = {"lfd_ds": "0.1.0", "python": "3.11.7", "numpy": "2.4.6", "pybullet": "3.2.7"}
+    one = summarize([row(0, here), row(1, dict(here))])
+    assert len(one["environments"]) == 1 and one["environments"][0]["runs"] == 2
+    assert environment_note(one) is None and "**Note:**" not in to_markdown(one)
+    other = {**here, "numpy": "2.3.5"}
+    mixed = summarize([row(0, here), row(1, here), row(2, other), row(3, None)])
+    assert [e["runs"] for e in mixed["environments"]] == [2, 1, 1]
+    note = environment_note(mixed)
+    assert note.startswith("rows from 3 software environments")
+    assert "numpy 2.3.5" in note and "no environment recorded" in note
+    assert note in to_markdown(mixed)

@@ -23,7 +23,7 @@ PACKAGE = Path(__file__).resolve().parents[1] / "lfd_ds"
 #: Layers from the bottom up: module prefixes per layer.
 LAYERS: list[tuple[str, tuple[str, ...]]] = [
     ("foundation", ("lfd_ds._version", "lfd_ds.errors", "lfd_ds._io", "lfd_ds._vec3", "lfd_ds._checks",
-                    "lfd_ds.plotting")),
+                    "lfd_ds._environment", "lfd_ds.plotting")),
     ("data", ("lfd_ds.data",)),
     ("ds", ("lfd_ds.ds",)),
     ("interaction", ("lfd_ds.interaction",)),

@@ -9,6 +9,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
+import lfd_ds
 from lfd_ds.cli import main
 from lfd_ds.experiments.controllers import MAX_SPEED
 from lfd_ds.experiments.report.metrics import compute_metrics
@@ -169,10 +170,11 @@ def test_cli_session_writes_metrics_figures_and_animation(trained, tmp_path, cap
     for key in ("false_detections", "max_deviation_m", "detection_latency_s", "goal_error_m",
                 "wrong_switches",
                 "recognition_time_s", "recognized", "final_error_m", "human_work_J", "human_impulse_Ns",
-                "real_time_factor", "targets", "controller_parameters", "timing_s", "outputs"):
+                "real_time_factor", "targets", "controller_parameters", "timing_s", "outputs", "environment"):
         assert key in m, key
     assert m["false_detections"] == 0 and m["recognized_at_release"] == ["reach-left"]
     assert m["controller_parameters"]["detector"]["tank_size"] == 4.0     # the result's own configuration
+    assert m["environment"]["numpy"] == np.__version__ and m["environment"]["lfd_ds"] == lfd_ds.__version__
     from PIL import Image
 
     with Image.open(out / "session.gif") as gif:

@@ -76,6 +76,7 @@ def test_a_session_on_an_arm_runs_with_the_real_person_as_guidance(arm, task_mod
     assert "robot loop: 1750 periods" in out
     doc = json.loads((tmp_path / "metrics.json").read_text())
     assert doc["robot"] == "ur:10.0.0.2" and doc["limits"]["max_speed_mps"] == 0.25
+    assert doc["environment"]["machine"]       # the software and machine the arm's run was computed on
     assert doc["robot_loop"]["deadline_misses"] == 0 and doc["stop"] is None
     assert doc["trial"]["guidances"] == [] and doc["trial"]["disturbances"] == []     # no simulated person
     assert all(t["ok"] is not False for t in doc["targets"].values() if t["target"] != ">= 10.0")

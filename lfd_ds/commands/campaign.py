@@ -18,7 +18,7 @@ from lfd_ds.experiments.campaign import (
     shipped_suites,
 )
 from lfd_ds.experiments.controllers import CONTROLLERS, DEFAULT_DETECTOR, DETECTOR_KINDS, with_detector
-from lfd_ds.experiments.report.campaign import plot_campaign, write_summary
+from lfd_ds.experiments.report.campaign import environment_note, plot_campaign, write_summary
 
 SUMMARY = "stress campaign: a suite of scenarios x seeds x controllers, locally or on a Dask cluster"
 EXAMPLES = """\
@@ -127,6 +127,9 @@ def run(args: argparse.Namespace) -> int:
         print(f"  {c:<16} {pc['passed']}/{pc['runs']} runs met every target")
     if summary["errors"]:
         print(f"  {len(summary['errors'])} runs crashed (see summary.md)")
+    note = environment_note(summary)
+    if note:
+        print(f"  note: {note}")
     print(
         f"outputs: {out / 'runs.jsonl'}, {out / 'summary.md'}, {out / 'summary.json'}, {out / 'campaign.png'}"
     )

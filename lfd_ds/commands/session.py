@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
+from lfd_ds._environment import environment
 from lfd_ds._io import data_dir, write_json
 from lfd_ds.commands._arm import (
     add_robot_arguments,
@@ -133,6 +134,7 @@ def _arm_session(args: argparse.Namespace, choice, tasks, trial) -> int:
                "trace": res.save_npz(out / "session.npz")}
     write_json(outputs["metrics"], {**res.metrics.to_dict(), "robot": choice.text, "limits": limits.as_dict(),
                                     "controller_parameters": res.config.as_dict(), "trial": live.as_dict(),
+                                    "environment": environment(),
                                     "outputs": {k: str(v) for k, v in outputs.items()}})
     print("\n".join(session_lines(res)))
     for k, v in outputs.items():
@@ -219,6 +221,7 @@ def run(args: argparse.Namespace) -> int:
     doc = {**res.metrics.to_dict(), "scenario_definition": sc.as_dict(), "trial": trial.as_dict(),
            "controller_parameters": res.config.as_dict(),
            "models": {n: str(models_dir / f"{n}.json") for n in tasks},
+           "environment": environment(),
            "timing_s": {k: (round(v, 3) if isinstance(v, float) else v) for k, v in timing.items()},
            "outputs": {k: str(v) for k, v in outputs.items()}}
     write_json(outputs["metrics"], doc)

@@ -29,6 +29,7 @@ from pathlib import Path
 
 from joblib import Parallel, delayed, parallel_config
 
+from lfd_ds._environment import environment
 from lfd_ds._version import __version__
 from lfd_ds.data.tasks import load_tasks
 from lfd_ds.errors import ConfigError, LfdDsError
@@ -142,6 +143,7 @@ def run_row(spec: RunSpec, models_dir: str) -> dict:
         "seed": spec.seed,
         "controller": spec.controller,
         "lfd_ds_version": __version__,
+        "environment": environment(),
     }
     t0 = time.perf_counter()
     try:

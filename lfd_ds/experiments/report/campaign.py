@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from lfd_ds._environment import environment_key
 from lfd_ds._io import atomic_write_text, write_json
 from lfd_ds.experiments.report.figures import task_color
 from lfd_ds.plotting import pyplot, save_figure
@@ -139,7 +140,39 @@ def summarize(rows: list[dict]) -> dict:
             if r.get("error")
         ],
         "wall_s_total": round(sum(float(r.get("wall_s") or 0) for r in rows), 2),
+        "environments": environments(rows),
     }
+
+
+def environments(rows: list[dict]) -> list[dict]:
+    """The software environments the rows were computed in (``lfd_ds._environment``), most rows
+    first: ``[{"environment": dict or None, "runs": n}, ...]``. More than one means the rows of
+    one table were not all computed with the same package versions (a campaign resumed on
+    another machine), so a seed need not give the same row in both."""
+    counts: dict[str, list] = {}
+    for r in rows:
+        env = r.get("environment")
+        key = environment_key(env)
+        if key not in counts:
+            counts[key] = [env or None, 0]
+        counts[key][1] += 1
+    return [{"environment": e, "runs": n} for e, n in sorted(counts.values(), key=lambda en: -en[1])]
+
+
+def environment_note(summary: dict) -> str | None:
+    """One line when the rows come from more than one software environment, else None."""
+    envs = summary.get("environments") or []
+    if len(envs) < 2:
+        return None
+    parts = []
+    for e in envs:
+        env = e["environment"]
+        what = ("no environment recorded" if env is None else
+                ", ".join(f"{k} {v}" for k, v in env.items() if k in ("numpy", "pybullet", "scipy", "cvxpy",
+                                                                      "clarabel", "scikit-learn", "python")))
+        parts.append(f"{e['runs']} runs: {what}")
+    return (f"rows from {len(envs)} software environments (a seed gives the same row only within one): "
+            + "; ".join(parts))
 
 
 def _cell(d: dict | None) -> str:
@@ -165,6 +198,7 @@ def to_markdown(summary: dict, title: str = "Campaign") -> str:
         f"{summary['passed']} of {summary['runs']} runs met every behaviour target "
         f"(sum of run wall times {summary['wall_s_total']:.0f} s).",
         "",
+        *([f"**Note:** {note}.", ""] if (note := environment_note(summary)) else []),
         "## Pass rate per family",
         "",
         "| family | " + " | ".join(cs) + " |",
