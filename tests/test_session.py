@@ -11,6 +11,7 @@ import pytest
 
 import lfd_ds
 from lfd_ds.cli import main
+from lfd_ds.ds import load_model
 from lfd_ds.experiments.controllers import MAX_SPEED
 from lfd_ds.experiments.report.metrics import compute_metrics
 from lfd_ds.experiments.report.tables import compare_table
@@ -210,3 +211,17 @@ def test_an_off_task_goal_gives_a_goal_error_and_a_wrong_switch(trained):
     g = m.guidance_phases[0]
     assert g.goal_task is None and g.goal_error_m > 0.02
     assert g.wrong_switches >= 1 and m.targets["goal_error_m"].ok is False
+
+
+def test_a_models_folder_holds_the_same_models_whichever_session_filled_it(trained, tmp_path):
+    """``run_session(models=FOLDER)`` trains missing models with ``MODEL_SEED``, as the command line
+    and the campaign do, not with the session's seed (which once made a folder first filled by a
+    session of seed 3 hold other models, 5 Gaussians instead of 6 for reach-left)."""
+    folder = tmp_path / "models"
+    run_session("short", seed=3, models=folder, tasks=trained.tasks, reference=False)
+    for name, want in trained.models.items():
+        got = load_model(folder / f"{name}.json").to_state()["ds"]
+        for key, value in want.to_state()["ds"].items():
+            if value is not None:
+                np.testing.assert_array_equal(np.asarray(got[key]), np.asarray(value),
+                                              err_msg=f"{name} {key}")

@@ -110,7 +110,7 @@ def _arm_session(args: argparse.Namespace, choice, tasks, trial) -> int:
         report = robot.state_report()
         print("\n".join(report_lines(report)))
         models_dir = Path(args.models) if args.models else out / "models"
-        models = ensure_models(models_dir, names, seed=0, log=lambda s: print(f"models: {s}"))
+        models = ensure_models(models_dir, names, log=lambda s: print(f"models: {s}"))
         print(f"models: {', '.join(names)} from {models_dir} (re-certified on load)")
         problems = list(report["problems"])
         start = np.asarray(trial.start_position)
@@ -160,7 +160,7 @@ def run(args: argparse.Namespace) -> int:
     out.mkdir(parents=True, exist_ok=True)
     models_dir = Path(args.models) if args.models else out / "models"
     t0 = time.perf_counter()
-    models = ensure_models(models_dir, tasks, seed=0, log=lambda s: print(f"models: {s}"))
+    models = ensure_models(models_dir, tasks, log=lambda s: print(f"models: {s}"))
     t_models = time.perf_counter() - t0
     print(f"models: {', '.join(tasks)} from {models_dir} (re-certified on load, {t_models:.2f} s)")
     print(f"scenario {sc.name!r} (seed {args.seed}): {sc.duration:.0f} s simulated at 125 Hz control / 1 kHz "

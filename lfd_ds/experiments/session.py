@@ -65,7 +65,7 @@ from lfd_ds.experiments.controllers import (
 from lfd_ds.experiments.report.metrics import compute_metrics
 from lfd_ds.experiments.result import SessionResult
 from lfd_ds.experiments.scenarios import Expectations, RobotSpec, Scenario, load_scenario
-from lfd_ds.experiments.training import ensure_models, fit_task
+from lfd_ds.experiments.training import MODEL_SEED, ensure_models, fit_task
 from lfd_ds.experiments.trial import Trial, draw_trial
 from lfd_ds.interaction.adaptation import NULL_NAME
 from lfd_ds.interaction.limits import CommandLimits
@@ -79,17 +79,21 @@ __all__ = ["run_session", "run_trial", "fit_models", "default_robot", "emulated_
            "live_trial"]
 
 
-def fit_models(tasks: Mapping, seed: int = 0) -> dict:
+def fit_models(tasks: Mapping, seed: int = MODEL_SEED) -> dict:
     """Fit and certify a SEDS model per task from the shipped demonstrations, in memory
     (:func:`lfd_ds.experiments.training.fit_task`; ``fit`` certifies or raises ``StabilityError``)."""
     return {name: fit_task(name, seed=seed)[0] for name in tasks}
 
 
-def _resolve_models(models, tasks: Mapping, seed: int) -> dict:
+def _resolve_models(models, tasks: Mapping) -> dict:
+    """The session's models: fitted in memory (None), loaded from a folder (trained there first
+    when missing), or given. Fitted and trained with :data:`MODEL_SEED`, not the session's seed:
+    a folder filled by a session of seed 3 used to hold other models than one filled by seed 0,
+    so the same seed gave another session depending on which session had filled the folder."""
     if models is None:
-        return fit_models(tasks, seed)
+        return fit_models(tasks)
     if isinstance(models, (str, Path)):
-        return ensure_models(models, tasks, seed)
+        return ensure_models(models, tasks)
     if isinstance(models, Mapping):
         missing = [n for n in tasks if n not in models]
         if missing:
@@ -392,6 +396,8 @@ def run_session(scenario: str | Path | Scenario = "fig13", seed: int = 0, models
     models : None, folder, or mapping task -> DS
         None: fit SEDS models from the shipped demonstrations in memory; a folder: load
         ``<task>.json`` there (re-certified), training the missing ones first; a mapping: use it.
+        Fitting and training use :data:`~lfd_ds.experiments.training.MODEL_SEED`, as the command
+        line does, whatever ``seed`` is.
     gui : bool
         Show the PyBullet window (paced to real time, so the real-time factor is about 1).
     controller : str or ControllerConfig
@@ -432,6 +438,6 @@ def run_session(scenario: str | Path | Scenario = "fig13", seed: int = 0, models
             check_reachable(task)
     tasks = dict(tasks)
     trial = draw_trial(sc, seed, tasks)
-    models = _resolve_models(models, tasks, seed)
+    models = _resolve_models(models, tasks)
     return run_trial(trial, models, tasks, config, seed=seed, gui=gui, reference=reference, robot=robot,
                      progress=progress)

@@ -21,7 +21,12 @@ from lfd_ds.ds import SEDS, load_model, plot_field
 from lfd_ds.errors import DataError
 from lfd_ds.plotting import pyplot, save_figure
 
-__all__ = ["TrainResult", "default_demos_path", "fit_task", "train_task", "ensure_models"]
+__all__ = ["TrainResult", "MODEL_SEED", "default_demos_path", "fit_task", "train_task", "ensure_models"]
+
+#: The learner's seed (``random_state``) of the task models the session, the campaign and the paper's
+#: figures train: a property of the model set, never of a session's seed, so a models folder holds
+#: the same models whichever session filled it (``lfd-ds train --seed`` chooses another set).
+MODEL_SEED = 0
 
 
 @dataclass(frozen=True)
@@ -87,7 +92,7 @@ def train_task(name: str, out_dir: str | os.PathLike, demos_path: str | os.PathL
     return TrainResult(name, len(demos), Path(model_path), plot_path, t1 - t0, t2 - t1, t3 - t2)
 
 
-def ensure_models(out_dir: str | os.PathLike, names: Iterable[str], seed: int = 0,
+def ensure_models(out_dir: str | os.PathLike, names: Iterable[str], seed: int = MODEL_SEED,
                   log: Callable[[str], None] | None = None) -> dict:
     """Load ``<out_dir>/<name>.json`` for every task, training the missing ones first.
 

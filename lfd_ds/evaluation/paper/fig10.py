@@ -56,7 +56,7 @@ def _models(p: dict, names: list[str]) -> tuple[dict, dict, str, str]:
                 "")
     folder = Path(p["models"])
     trained: list[str] = []
-    models = ensure_models(folder, names, seed=0, log=trained.append)
+    models = ensure_models(folder, names, log=trained.append)
     note = f"; trained {len(trained)} missing model(s) there" if trained else ""
     return models, demos, str(folder), note
 
