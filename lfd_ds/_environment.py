@@ -1,13 +1,13 @@
 """The software a result was computed with: Python, the machine's architecture and the versions of
 the packages whose floating point reaches the numbers (the simulator, the solvers, numpy).
 
-Why it is recorded: a seed fixes a session only within one software environment. On 2026-12-18
-a fresh machine with other package versions than the day before drew the same sessions to
-within 1e-4 mm and the same behaviour metrics, but ``lfd-ds classifier train`` wrote another file
-than the shipped one (the same code of an earlier commit wrote that other file too): the
-training sessions differed in the last digits, enough to move the fit. So campaign rows and
-session metrics name their environment, and a campaign summary says when its rows come from
-more than one (a campaign resumed on another machine).
+Why it is recorded: a row's numbers depend on the code, the models and the software. On
+2026-12-18 a fresh machine printed the main session's block digit for digit, but
+``lfd-ds classifier train`` wrote another file than the shipped one: its training windows agreed
+with the shipped data to 4e-10, and the classifier's fit (stopped at ``max_iter`` of a non-convex
+problem) turned those last digits into other weights. So campaign rows and session metrics name
+their environment, and a campaign summary says when its rows come from more than one (a campaign
+resumed on another machine).
 """
 
 from __future__ import annotations
