@@ -416,3 +416,30 @@ def test_the_evaluation_scores_every_family_and_counts_the_untrained_ones_as_hel
     for k in ("learned", "classifier", "tank"):
         want = sum(f[f"{k}_correct"] for f in held) / sum(f["windows"] for f in held)
         assert ev["held_out_accuracy"][k] == pytest.approx(want, abs=1e-4)
+
+
+def test_the_ticks_classify_agrees_with_predict_proba_and_rejects_nan():
+    """``classify`` (the controller's per-tick path, on floats) gives ``predict_proba``'s p and
+    ``in_support``'s verdict; a NaN feature is outside the support (it used to give p = 1: the
+    NaN slipped past both comparisons and the logit's clip turned it into +50)."""
+    from lfd_ds.experiments.controllers import default_classifier_path
+
+    clf = load_classifier(default_classifier_path())
+    rng = np.random.default_rng(7)
+    mid = [0.0] * N_FEATURES
+    for i, lo, hi in clf._bounds:
+        lo2, hi2 = (lo if math.isfinite(lo) else hi - 2.0), (hi if math.isfinite(hi) else lo + 2.0)
+        mid[i] = 0.5 * (lo2 + hi2) if math.isfinite(lo2) and math.isfinite(hi2) else 0.0
+    inside = 0
+    for k in range(400):
+        v = np.array(mid) + rng.normal(0.0, 0.3 if k % 2 else 3.0, N_FEATURES) * np.abs(np.array(mid) + 1.0)
+        if k % 10 == 0:
+            v[rng.integers(N_FEATURES)] = np.nan
+        p, supported = clf.classify(v.tolist())
+        assert supported == bool(clf.in_support(v[None, :])[0])
+        assert p == pytest.approx(clf.predict_proba(v[None, :])[0, 1], rel=1e-9, abs=1e-12)
+        inside += supported
+    assert 50 < inside < 400                 # both branches were exercised
+    nan = list(mid)
+    nan[clf._bounds[0][0]] = math.nan
+    assert clf.classify(mid)[1] and clf.classify(nan) == (0.0, False)

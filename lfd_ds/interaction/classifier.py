@@ -243,6 +243,10 @@ class GuidanceClassifier:
         self._b = [np.asarray(b, dtype=float) for _, b in self.layers_]
         self._inv_scale = 1.0 / np.asarray(self.scale_, dtype=float)
         self._lo, self._hi = (np.asarray(a, dtype=float) for a in self.support_)
+        # the controller's tick (classify): the support test on plain floats, the same comparisons
+        self._bounds = list(zip(np.asarray(self._cols).tolist(), self._lo.tolist(), self._hi.tolist(),
+                                strict=True))
+        self._w_out = self._W[-1][:, 0]
 
     def _check_fitted(self) -> None:
         if not hasattr(self, "layers_"):
@@ -280,13 +284,16 @@ class GuidanceClassifier:
     def classify(self, features) -> tuple[float, bool]:
         """``(p(guidance), in the support)`` of one feature vector (the controller's tick; ``p`` is 0
         outside the support)."""
-        x = np.asarray(features, dtype=float)[self._cols]
-        if (x < self._lo).any() or (x > self._hi).any():
-            return 0.0, False
-        z = (x - self.mean_) * self._inv_scale
+        xs = []
+        for i, lo, hi in self._bounds:  # in_support's test on floats: a NaN feature is outside too
+            v = float(features[i])
+            if not lo <= v <= hi:
+                return 0.0, False
+            xs.append(v)
+        z = (np.array(xs) - self.mean_) * self._inv_scale
         for W, b in zip(self._W[:-1], self._b[:-1], strict=True):
             z = np.tanh(z @ W + b)
-        s = float(z @ self._W[-1][:, 0] + self._b[-1][0])
+        s = float(z @ self._w_out + self._b[-1][0])
         return 1.0 / (1.0 + math.exp(-max(-50.0, min(50.0, s)))), True
 
     def supports(self, features) -> bool:
