@@ -243,7 +243,7 @@ class GuidanceClassifier:
         self._b = [np.asarray(b, dtype=float) for _, b in self.layers_]
         self._inv_scale = 1.0 / np.asarray(self.scale_, dtype=float)
         self._lo, self._hi = (np.asarray(a, dtype=float) for a in self.support_)
-        # the controller's tick (classify): the support test on plain floats, the same comparisons
+        # the controller's tick (classify): in_support's test on plain floats, (column, low, high)
         self._bounds = list(zip(np.asarray(self._cols).tolist(), self._lo.tolist(), self._hi.tolist(),
                                 strict=True))
         self._w_out = self._W[-1][:, 0]

@@ -11,7 +11,7 @@
 from __future__ import annotations
 
 import math
-from collections import defaultdict
+from collections import Counter, defaultdict
 from pathlib import Path
 
 import numpy as np
@@ -149,14 +149,9 @@ def environments(rows: list[dict]) -> list[dict]:
     first: ``[{"environment": dict or None, "runs": n}, ...]``. More than one means the rows of
     one table were not all computed with the same package versions (a campaign resumed on
     another machine), so a seed need not give the same row in both."""
-    counts: dict[str, list] = {}
-    for r in rows:
-        env = r.get("environment")
-        key = environment_key(env)
-        if key not in counts:
-            counts[key] = [env or None, 0]
-        counts[key][1] += 1
-    return [{"environment": e, "runs": n} for e, n in sorted(counts.values(), key=lambda en: -en[1])]
+    envs = {environment_key(r.get("environment")): r.get("environment") or None for r in rows}
+    counts = Counter(environment_key(r.get("environment")) for r in rows)
+    return [{"environment": envs[key], "runs": n} for key, n in counts.most_common()]
 
 
 def environment_note(summary: dict) -> str | None:
@@ -164,14 +159,13 @@ def environment_note(summary: dict) -> str | None:
     envs = summary.get("environments") or []
     if len(envs) < 2:
         return None
-    parts = []
-    for e in envs:
-        env = e["environment"]
-        what = ("no environment recorded" if env is None else
-                ", ".join(f"{k} {v}" for k, v in env.items() if k in ("numpy", "pybullet", "scipy", "cvxpy",
-                                                                      "clarabel", "scikit-learn", "python")))
-        parts.append(f"{e['runs']} runs: {what}")
-    return (f"rows from {len(envs)} software environments (a seed gives the same row only within one): "
+    recorded = [e["environment"] for e in envs if e["environment"] is not None]
+    keys = sorted({k for env in recorded for k in env})
+    differ = [k for k in keys if len({str(env.get(k)) for env in recorded}) > 1]   # what tells them apart
+    parts = [f"{e['runs']} runs: " + ("no environment recorded" if e["environment"] is None else
+                                     ", ".join(f"{k} {e['environment'].get(k)}" for k in differ))
+             for e in envs]
+    return (f"rows from {len(envs)} software environments (a seed's row may differ between them): "
             + "; ".join(parts))
 
 
