@@ -57,6 +57,11 @@ def sanitize_force(force: Sequence[float], max_force: float | None) -> tuple[lis
     is_fault : bool
         True if any component is NaN or infinite, or the norm exceeds ``max_force``.
     """
+    if len(force) == 3:  # the 1 kHz loop's common case: a finite in-range sample, in one test
+        f0, f1, f2 = force
+        s = f0 * f0 + f1 * f1 + f2 * f2   # NaN or inf if a component is not finite
+        if (s <= max_force * max_force) if max_force is not None else _isfinite(s):
+            return [f0, f1, f2], False
     for f in force:
         if not _isfinite(f):
             return [0.0] * len(force), True
@@ -77,9 +82,12 @@ def clamp_norm(v: list[float], limit: float | None) -> list[float]:
     """
     if limit is None:
         return v
-    s = 0.0
-    for a in v:
-        s += a * a
+    if len(v) == 3:  # unrolled for the 1 kHz loop: the same sum, in the same order
+        s = v[0] * v[0] + v[1] * v[1] + v[2] * v[2]
+    else:
+        s = 0.0
+        for a in v:
+            s += a * a
     if s <= limit * limit:
         return v
     if s == math.inf:  # components finite but the squared norm overflowed
@@ -125,12 +133,38 @@ def mass_damper_step(
     velocity : list of float, length n
         ``x~'_k``. May be non-finite on overflow; the caller checks.
     """
+    if len(velocity) == 3:
+        return _mass_damper_step3(velocity, force, inv_mass, damping, dt, max_acceleration, max_velocity)
+    return _mass_damper_step_n(velocity, force, inv_mass, damping, dt, max_acceleration, max_velocity)
+
+
+def _mass_damper_step_n(velocity, force, inv_mass, damping, dt, max_acceleration, max_velocity
+                        ) -> list[float]:
+    """:func:`mass_damper_step` for any n."""
     acc = [(force[i] - damping[i] * velocity[i]) * inv_mass[i] for i in range(len(velocity))]
     if max_acceleration is not None:
         acc = clamp_norm(acc, max_acceleration)
     new = [velocity[i] + acc[i] * dt for i in range(len(velocity))]
     if max_velocity is not None:
         new = clamp_norm(new, max_velocity)
+    return new
+
+
+def _mass_damper_step3(velocity, force, inv_mass, damping, dt, max_acceleration, max_velocity
+                       ) -> list[float]:
+    """:func:`mass_damper_step` for n = 3, unrolled for the 1 kHz loop: the same operations in the
+    same order, so the same floats bit for bit (tested on fuzzed inputs)."""
+    v0, v1, v2 = velocity
+    a0 = (force[0] - damping[0] * v0) * inv_mass[0]
+    a1 = (force[1] - damping[1] * v1) * inv_mass[1]
+    a2 = (force[2] - damping[2] * v2) * inv_mass[2]
+    if max_acceleration is not None:
+        s = a0 * a0 + a1 * a1 + a2 * a2
+        if not s <= max_acceleration * max_acceleration:  # over the limit, or non-finite
+            a0, a1, a2 = clamp_norm([a0, a1, a2], max_acceleration)
+    new = [v0 + a0 * dt, v1 + a1 * dt, v2 + a2 * dt]
+    if max_velocity is not None:
+        return clamp_norm(new, max_velocity)
     return new
 
 

@@ -98,7 +98,7 @@ def admittance_step(
     """
     n = len(velocity)
     if gains is None:
-        u = [ratio * f for f in force]
+        u = [ratio * force[0], ratio * force[1], ratio * force[2]] if n == 3 else [ratio * f for f in force]
     else:
         u = [ratio * gains[i] * force[i] for i in range(n)]
     if damping_parallel is None:

@@ -271,6 +271,12 @@ class BiasEstimator:
         if self._k < self.startup_ticks:
             self._zero(force)
             return [0.0] * self.dim  # nothing to detect while zeroing
+        if len(force) == 3 and self._window is None and self._prev is not None and not absorb:
+            return self._step3(force, h, energy)
+        return self._step_n(force, h, energy, absorb)
+
+    def _step_n(self, force: Sequence[float], h: float, energy: float, absorb: bool) -> list[float]:
+        """:meth:`step` after the zeroing, in the base frame, for any dimension."""
         a = self._alpha
         bias, lp = self.bias, self._lp
         n = len(bias)
@@ -307,6 +313,38 @@ class BiasEstimator:
                     lp[i] -= b - bias[i]
                 bias[i] = b
         return [force[i] - bias[i] for i in range(n)]
+
+    def _step3(self, force: Sequence[float], h: float, energy: float) -> list[float]:
+        """:meth:`step` for 3-D forces, no jump being judged and nothing to absorb, unrolled for
+        the 1 kHz loop: the same operations in the same order as the general code, so the same
+        floats bit for bit (tested on fuzzed inputs)."""
+        f0, f1, f2 = force
+        bias, lp = self.bias, self._lp
+        b0, b1, b2 = bias
+        quiet = h < self.h_quiet and energy < self.energy_quiet
+        q2 = self.quiet * self.quiet
+        if self.step_ticks is not None:
+            prev = self._prev
+            d0, d1, d2 = f0 - prev[0], f1 - prev[1], f2 - prev[2]
+            prev[0], prev[1], prev[2] = f0, f1, f2
+            if d0 * d0 + d1 * d1 + d2 * d2 > self._jump2 and quiet and (
+                    lp[0] * lp[0] + lp[1] * lp[1] + lp[2] * lp[2] < q2):
+                self._window = [[f0 - b0, f1 - b1, f2 - b2]]   # judge the next step_time
+                self._base = list(lp)
+        a = self._alpha
+        l0 = lp[0] + a * (f0 - b0 - lp[0])
+        l1 = lp[1] + a * (f1 - b1 - lp[1])
+        l2 = lp[2] + a * (f2 - b2 - lp[2])
+        lp[0], lp[1], lp[2] = l0, l1, l2
+        if quiet and l0 * l0 + l1 * l1 + l2 * l2 < q2:
+            step, m = self.rate * self.dt, self.max_bias
+            b0 += l0 if -step <= l0 <= step else (step if l0 > 0 else -step)
+            b1 += l1 if -step <= l1 <= step else (step if l1 > 0 else -step)
+            b2 += l2 if -step <= l2 <= step else (step if l2 > 0 else -step)
+            bias[0] = m if b0 > m else (-m if b0 < -m else b0)
+            bias[1] = m if b1 > m else (-m if b1 < -m else b1)
+            bias[2] = m if b2 > m else (-m if b2 < -m else b2)
+        return [f0 - bias[0], f1 - bias[1], f2 - bias[2]]
 
     def _zero(self, force: Sequence[float]) -> None:
         """One sample of the start-up zeroing: the offset's mean and the noise's tick-to-tick change."""

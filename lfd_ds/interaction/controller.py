@@ -255,6 +255,8 @@ class MotionComplianceController:
         if self._scaled:
             g = 1.0 - h
             xd = [g * xt[i] + xa[i] for i in range(d)]
+        elif d == 3:
+            xd = [xt[0] + xa[0], xt[1] + xa[1], xt[2] + xa[2]]
         else:
             xd = [xt[i] + xa[i] for i in range(d)]
         if self._probe is not None:  # a probing detector's bounded test motion (probe_gate)

@@ -107,25 +107,13 @@ def limit_command(
     dt : float
         Control period (s).
     """
-    v = list(cmd)
-    n = len(v)
-    s = 0.0
-    for a in v:
-        s += a * a
+    n = len(cmd)
     vmax = limits.max_speed
-    if s > vmax * vmax:
-        k = vmax / math.sqrt(s)
-        v = [a * k for a in v]
     a_max = limits.max_acceleration
-    if a_max is not None:
-        step = a_max * dt
-        d = [v[i] - prev[i] for i in range(n)]
-        s = 0.0
-        for a in d:
-            s += a * a
-        if s > step * step:
-            k = step / math.sqrt(s)
-            v = [prev[i] + d[i] * k for i in range(n)]
+    if n == 3:
+        v = _speed_and_acceleration3(cmd, prev, vmax, a_max, dt)
+    else:
+        v = _speed_and_acceleration(cmd, prev, vmax, a_max, dt)
     box = limits.workspace
     if box is not None and x is not None:
         lo, hi = box
@@ -148,3 +136,46 @@ def limit_command(
                     if vi < -cap:
                         v[i] = -cap
     return v
+
+
+def _speed_and_acceleration(cmd: Sequence[float], prev: Sequence[float], vmax: float, a_max: float | None,
+                            dt: float) -> list[float]:
+    """The speed limit, then the acceleration limit (a new list)."""
+    v = list(cmd)
+    n = len(v)
+    s = 0.0
+    for a in v:
+        s += a * a
+    if s > vmax * vmax:
+        k = vmax / math.sqrt(s)
+        v = [a * k for a in v]
+    if a_max is not None:
+        step = a_max * dt
+        d = [v[i] - prev[i] for i in range(n)]
+        s = 0.0
+        for a in d:
+            s += a * a
+        if s > step * step:
+            k = step / math.sqrt(s)
+            v = [prev[i] + d[i] * k for i in range(n)]
+    return v
+
+
+def _speed_and_acceleration3(cmd: Sequence[float], prev: Sequence[float], vmax: float, a_max: float | None,
+                             dt: float) -> list[float]:
+    """:func:`_speed_and_acceleration` for n = 3, unrolled for the 1 kHz loop: the same operations
+    in the same order, so the same floats bit for bit (tested on fuzzed inputs)."""
+    v0, v1, v2 = cmd
+    s = v0 * v0 + v1 * v1 + v2 * v2
+    if s > vmax * vmax:
+        k = vmax / math.sqrt(s)
+        v0, v1, v2 = v0 * k, v1 * k, v2 * k
+    if a_max is not None:
+        step = a_max * dt
+        p0, p1, p2 = prev
+        d0, d1, d2 = v0 - p0, v1 - p1, v2 - p2
+        s = d0 * d0 + d1 * d1 + d2 * d2
+        if s > step * step:
+            k = step / math.sqrt(s)
+            v0, v1, v2 = p0 + d0 * k, p1 + d1 * k, p2 + d2 * k
+    return [v0, v1, v2]

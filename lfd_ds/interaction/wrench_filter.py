@@ -158,6 +158,19 @@ class SpikeFilter:
 
     def step(self, sample: Sequence[float]) -> list[float]:
         """Filter one sample; returns the force to use (a list of ``dim`` floats)."""
+        if self._pending is None and len(sample) == 3:
+            # the 1 kHz loop's common tick, inlined: a valid sample within ``jump`` of the last
+            # accepted one is "ok" (the test of spike_filter_step, the same floats; tested equal)
+            f0, f1, f2 = sample
+            b0, b1, b2 = self._accepted
+            d0, d1, d2 = f0 - b0, f1 - b1, f2 - b2
+            m, j = self.max_force, self.jump
+            # a NaN or inf component makes the first sum NaN or inf, which fails the range test
+            if f0 * f0 + f1 * f1 + f2 * f2 <= m * m and d0 * d0 + d1 * d1 + d2 * d2 <= j * j:
+                out = self._accepted = [f0, f1, f2]
+                self.status = "ok"
+                self._dark = 0
+                return out
         out, self._accepted, self._pending, status = spike_filter_step(
             sample, self._accepted, self._pending, self.jump, self.max_force
         )
