@@ -413,3 +413,83 @@ def test_step_uses_the_plain_python_fast_path():
     ta = TaskAdaptation({"a": a, "b": b})
     ta.step([0.022, 0.0], [0.0, 0.1], 0.001)
     assert a.fast_calls == 1 and b.fast_calls == 1
+
+
+# -- the direction law ---------------------------------------------------------------------------
+
+
+def _unit(deg: float, speed: float = 1.0) -> np.ndarray:
+    a = math.radians(deg)
+    return speed * np.array([math.cos(a), math.sin(a)])
+
+
+def test_direction_law_matches_its_formula_and_ignores_speeds():
+    from lfd_ds.interaction.adaptation_law import DIRECTION_FULL_SPEED, DIRECTION_MIN_SPEED, DIRECTION_SPEED
+
+    rng = np.random.default_rng(3)
+    b = np.array([0.2, 0.5, 0.3])
+    lo, hi = DIRECTION_MIN_SPEED, DIRECTION_FULL_SPEED
+    for _ in range(50):
+        F = np.vstack([np.zeros(2), rng.normal(0.0, 0.3, size=(2, 2))])
+        v = rng.normal(0.0, 0.3, size=2)
+        speed = np.linalg.norm(v)
+        w = DIRECTION_SPEED ** 2 * (min(1.0, ((speed - lo) / (hi - lo)) ** 2) if speed >= lo else 0.0)
+        r = raw_update(b, F, v, law="direction")
+        for i in (1, 2):
+            want = -w * np.sum((v / speed - F[i] / np.linalg.norm(F[i])) ** 2)
+            assert r[i] == pytest.approx(want, rel=1e-9, abs=1e-15)
+        assert r[0] == pytest.approx(-w)                       # the null DS: 60 degrees off anything
+        if speed > hi:
+            # neither the person's speed nor the fields' speeds matter, only directions
+            scaled = raw_update(b, F * [[1.0], [0.2], [3.0]], v * 3.0, law="direction")
+            np.testing.assert_allclose(scaled, r, rtol=1e-9, atol=1e-15)
+    # at rest, and below the least speed, nothing moves; above it the updates grow as a square
+    F = np.vstack([np.zeros(2), _unit(0, 0.2), _unit(40, 0.2)])
+    assert np.all(raw_update(b, F, [0.0, 0.0], law="direction") == 0.0)
+    assert np.all(raw_update(b, F, _unit(10, 0.9 * lo), law="direction") == 0.0)
+    half = raw_update(b, F, _unit(10, lo + 0.5 * (hi - lo)), law="direction")
+    full = raw_update(b, F, _unit(10, 2.0 * hi), law="direction")
+    np.testing.assert_allclose(half, 0.25 * full, rtol=1e-12)
+
+
+def test_direction_law_gives_the_null_ds_a_motion_no_task_explains():
+    F = np.vstack([np.zeros(2), _unit(0, 0.2), _unit(180, 0.2)])
+    b = np.array([0.0, 1.0, 0.0])
+    assert int(np.argmax(raw_update(b, F, _unit(59, 0.1), law="direction"))) == 1
+    assert int(np.argmax(raw_update(b, F, _unit(61, 0.1), law="direction"))) == 0
+    assert int(np.argmax(raw_update(b, F, _unit(150, 0.1), law="direction"))) == 2
+
+
+def _switch_time(law: str, gain: float, angle: float, person_speed: float, task_speed: float = 0.25,
+                 dt: float = 0.001, horizon: float = 5.0) -> float | None:
+    tasks = {"a": linear_field(_unit(0, task_speed)), "b": linear_field(_unit(angle, task_speed))}
+    ta = TaskAdaptation(tasks, initial="a", gain=gain, law=law)
+    v = _unit(angle, person_speed)
+    for k in range(int(horizon / dt)):
+        ta.step([0.0, 0.0], v, dt)
+        if ta.beliefs[2] > 0.5:
+            return (k + 1) * dt
+    return None
+
+
+def linear_field(velocity):
+    """A constant field (the task's velocity where the robot is)."""
+    velocity = np.asarray(velocity, dtype=float)
+
+    def f(X):
+        return np.broadcast_to(velocity, np.shape(X)).copy()
+    return f
+
+
+@pytest.mark.parametrize("angle", [30.0, 45.0])
+def test_direction_law_switches_to_a_similar_task_sooner_than_the_matching_law(angle):
+    """A committed robot moved along a task ``angle`` degrees away at 0.1 m/s, below the fields'
+    0.25 m/s (an ordinary guiding speed): the authors' law never switches, the matching law does,
+    and the direction law sooner, at the proposed controller's gain."""
+    assert _switch_time("authors", 40.0, angle, 0.1) is None
+    matching = _switch_time("matching", 100.0, angle, 0.1)
+    direction = _switch_time("direction", 100.0, angle, 0.1)
+    assert matching is not None and direction is not None
+    assert direction < 0.75 * matching, (direction, matching)
+    # and it does not depend on how fast the person moves the robot (above the fade-out speed)
+    assert _switch_time("direction", 100.0, angle, 0.2) == pytest.approx(direction, abs=2e-3)

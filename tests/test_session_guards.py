@@ -14,6 +14,8 @@ from lfd_ds.experiments.session import run_session
 pytestmark = pytest.mark.sim
 
 PROPOSED = controller_config("proposed")
+#: ``proposed`` with the direction law once a guidance is detected (opt-in)
+DIRECTED = PROPOSED.replace(task_fit_params={"detected_law": "direction"})
 
 
 def _run(task_models, scenario, config=PROPOSED, seed=0, reference=True):
@@ -94,13 +96,30 @@ def test_the_bump_rule_keeps_a_shoved_robot_on_its_task(task_models):
     assert off.false_detections == 1 and off.final_error_m[0] > 0.1
 
 
-def test_matching_law_switches_a_committed_robot_to_a_similar_task(task_models):
-    sc = load_scenario("scenarios/suites/default/switch-reach-front-low.toml")
-    on = _run(task_models, sc, reference=False).metrics
+def test_direction_law_switches_a_committed_robot_to_a_similar_task(task_models):
+    """Seed 3 of "front, high" (a tuning seed): judged by its direction once detected (opt-in,
+    ``detected_law``), the guidance is recognised within 2 s; with the velocity-matching law
+    throughout (``proposed``'s default) it takes 2.24 s, and the authors' law does not switch in
+    time."""
+    sc = load_scenario("scenarios/suites/default/switch-reach-front-high.toml")
+    on = _run(task_models, sc, DIRECTED, seed=3, reference=False).metrics
     assert on.recognition_time_s[0] is not None and on.recognition_time_s[0] <= 2.0
-    off = _run(task_models, sc, PROPOSED.replace(adaptation_law="authors", adaptation_gain=40.0),
-               reference=False).metrics
-    assert off.recognition_time_s[0] is None or off.recognition_time_s[0] > 2.0
+    assert on.passed, on.failed_targets
+    for off_config in (PROPOSED, PROPOSED.replace(adaptation_law="authors", adaptation_gain=40.0)):
+        off = _run(task_models, sc, off_config, seed=3, reference=False).metrics
+        assert off.recognition_time_s[0] is None or off.recognition_time_s[0] > 2.0, off_config.adaptation_law
+
+
+def test_a_shove_below_the_detection_keeps_the_matching_laws_caution(task_models):
+    """Seed 2 of the 200 ms shove at rest (a tuning seed; h peaks at 0.46, no detection): the
+    direction law from the detection on leaves the robot on its task; the direction law for every
+    contact switches it to the task the shove pointed at, and the robot drives off."""
+    sc = load_scenario("scenarios/suites/default/dist-shove-200ms-rest.toml")
+    on = _run(task_models, sc, DIRECTED, seed=2).metrics
+    assert on.false_detections == 0 and on.recognized == [] and on.max_deviation_m <= 0.005, on.recognized
+    direction_always = PROPOSED.replace(task_fit_params={}, adaptation_law="direction")
+    off = _run(task_models, sc, direction_always, seed=2).metrics
+    assert off.recognized != [] and off.max_deviation_m > 0.1, (off.recognized, off.max_deviation_m)
 
 
 def test_commands_stay_within_the_limits_whatever_happens(task_models):

@@ -274,3 +274,19 @@ def test_a_shorter_opposition_average_notices_a_hold_back_sooner():
     assert ticks_to_reject(oppose_window=0.5) == same                 # the default: the angle's window
     with pytest.raises(ConfigError, match="oppose_window"):
         _gate(oppose_window=-1.0)
+
+
+def test_detected_law_moves_the_beliefs_only_once_the_guidance_is_detected():
+    """``detected_law``: below ``h_passive`` the beliefs move by the adaptation's own law (the same
+    beliefs as a gate without it); from the detection on by the given law (other beliefs)."""
+    with pytest.raises(ConfigError, match="detected_law"):
+        _gate(detected_law="fastest")
+    v, f = [0.03, 0.1], [1.0, 3.0]                      # slow, 17 degrees off b, 73 off a
+    plain, judged = _gate(), _gate(detected_law="direction")
+    _drive(plain, v, f, 0.3, 0.2)
+    _drive(judged, v, f, 0.3, 0.2)
+    np.testing.assert_array_equal(plain.internal_beliefs, judged.internal_beliefs)
+    assert plain.internal_beliefs[1] < 1.0              # h = 0.3 is guided: the beliefs did move
+    _drive(plain, v, f, 0.6, 0.1)
+    _drive(judged, v, f, 0.6, 0.1)
+    assert judged.internal_beliefs[1] != plain.internal_beliefs[1]

@@ -62,7 +62,10 @@ The guards of the proposed controller (each can be switched off in its :class:`C
   commits to it (``commit = "offer"``) (:mod:`lfd_ds.interaction.task_fit`; ``[control]
   fit_min_guidance`` turns on its bump rule, off by default);
 * ``adaptation_law = "matching"``: the velocity-matching belief update, which lets a committed
-  robot switch to a similar task (:mod:`lfd_ds.interaction.adaptation`);
+  robot switch to a similar task (:mod:`lfd_ds.interaction.adaptation`; opt-in, ``[control]
+  fit_detected_law = "direction"``: the direction law once a guidance is detected, which switches
+  sooner but also commits sooner near a point that is no task, docs/guards.md, "Judging a detected
+  guidance by its direction");
 * ``limits``: speed 0.5 m/s, acceleration 2 m/s^2 and the tasks' workspace box on every command
   (:mod:`lfd_ds.interaction.limits`).
 
@@ -189,7 +192,8 @@ ROTATION = {"detector_mass": 1.0, "detector_damping": 2.0, "detector_max_acceler
             "max_velocity": 1.0, "ds_gain": 10.0 / 15.0, "ds_max_speed": 0.5, "max_angular_speed": 1.0}
 DETECTOR_KINDS = ("tank", "learned")
 #: The task-fit gate's arguments a configuration (or a scenario's ``[control]``) may set.
-TASK_FIT_PARAMS = ("fit_angle", "window", "evidence", "oppose_window", "offer_time", "min_guidance")
+TASK_FIT_PARAMS = ("fit_angle", "window", "evidence", "oppose_window", "offer_time", "min_guidance",
+                   "detected_law")
 #: The tank under the learned gate: more sensitive than A.6's (the gate rejects what it lets through);
 #: chosen by ``lfd-ds tune`` on training logs (see the README).
 LEARNED_TANK = {**DETECTOR, "tank_size": 1.0, "trigger": 0.5, "dissipation": 1.5}
@@ -531,7 +535,8 @@ def apply_control(config: ControllerConfig, control) -> ControllerConfig:
             config.task_fit_params):
         changes["task_fit_params"] = {**config.task_fit_params, **fit}
         changes["description"] = (f"{changes.get('description', config.description)}; task-fit gate "
-                                  + ", ".join(f"{k} {v:g}" for k, v in changes["task_fit_params"].items()))
+                                  + ", ".join(f"{k} {v:g}" if isinstance(v, (int, float)) else f"{k} {v}"
+                                              for k, v in changes["task_fit_params"].items()))
     return config.replace(**changes) if changes else config
 
 

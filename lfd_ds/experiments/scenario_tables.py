@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 from lfd_ds.actors.person import PROFILES, RELEASES
 from lfd_ds.errors import ConfigError
+from lfd_ds.interaction.adaptation_law import LAWS
 from lfd_ds.robots.faults import SensorFaults
 
 __all__ = [
@@ -457,6 +458,12 @@ class ControlSpec:
         Whether the guarded controllers' bias estimate absorbs an offset step between two samples
         (``ControllerConfig.bias_steps``); None: the controller's own (on). Off for a cell where
         people slap the tool and then hold it still (docs/guards.md, "An offset step is no push").
+    fit_detected_law : {"authors", "matching", "direction"} or None
+        The belief-update law of the task-fit gate's adaptation once a guidance is detected
+        (``detected_law``, :data:`~lfd_ds.interaction.adaptation_law.LAWS`); None: the
+        controller's own (the adaptation's law throughout; ``proposed``: the matching law).
+        ``"direction"`` switches to a similar task sooner and commits sooner near a point that is
+        no task (docs/guards.md, "Judging a detected guidance by its direction").
     """
 
     ds: str = "adaptive"
@@ -471,10 +478,11 @@ class ControlSpec:
     fit_min_guidance: float | None = None
     probe: bool | None = None
     bias_steps: bool | None = None
+    fit_detected_law: str | None = None
 
     #: keys left out of :meth:`Scenario.as_dict` at their default (None)
     OPTIONAL = ("commit", "fit_angle", "fit_window", "fit_evidence", "fit_oppose_window", "fit_offer_time",
-                "fit_min_guidance", "probe", "bias_steps")
+                "fit_min_guidance", "probe", "bias_steps", "fit_detected_law")
 
     @classmethod
     def from_dict(cls, data, where: str = "control") -> ControlSpec:
@@ -500,13 +508,15 @@ class ControlSpec:
             raise w.fail("probe", "true or false", self.probe)
         if self.bias_steps is not None and not isinstance(self.bias_steps, bool):
             raise w.fail("bias_steps", "true or false", self.bias_steps)
+        if self.fit_detected_law is not None:
+            w.choice("fit_detected_law", self.fit_detected_law, LAWS)
 
     @property
     def task_fit(self) -> dict:
         """The :class:`~lfd_ds.interaction.task_fit.TaskFitGate` arguments the file sets."""
         names = (("fit_angle", "fit_angle"), ("fit_window", "window"), ("fit_evidence", "evidence"),
                  ("fit_oppose_window", "oppose_window"), ("fit_offer_time", "offer_time"),
-                 ("fit_min_guidance", "min_guidance"))
+                 ("fit_min_guidance", "min_guidance"), ("fit_detected_law", "detected_law"))
         return {arg: getattr(self, key) for key, arg in names if getattr(self, key) is not None}
 
     @property

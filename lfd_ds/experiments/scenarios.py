@@ -75,6 +75,9 @@ one line naming the file, the key, what was expected and what was found)::
                                      # to its task (default: off, every one holds)
     bias_steps = true                # the guarded controllers' bias estimate absorbs an offset step
                                      # between two samples (false: off)
+    fit_detected_law = "direction"   # the task-fit gate's belief law once a guidance is detected
+                                     # (default: the adaptation's own, the matching law of both
+                                     # proposed controllers)
     probe = false                    # true: the guarded controllers probe every contact with a
                                      # 3.2 mm out-and-back motion, follow it only if the force answers
                                      # (interaction/probe_gate.py; force scenarios only)

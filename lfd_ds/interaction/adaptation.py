@@ -80,6 +80,37 @@ it changes the switching time of dissimilar tasks (for Fig. 8's opposite fields 
 as the authors' law, :mod:`lfd_ds.evaluation.paper.fig8`). The proposed controller uses it behind
 :class:`~lfd_ds.interaction.task_fit.TaskFitGate`, which also updates the beliefs only while someone
 guides.
+
+A third law: directions (``law="direction"``; the proposed controller's)
+------------------------------------------------------------------------
+The matching law's raw updates differ between two tasks by
+:math:`2 |\\dot x_r| |f| (\\cos\\theta_k - \\cos\\theta_m)` (equal field speeds :math:`|f|`): they shrink
+with the speed of the person's motion and of the fields, so a person guiding at 0.1 m/s, slower
+than fields of 0.25 m/s, moves the beliefs of a committed robot to a task 30 degrees away in
+1.49 s (``tests/test_adaptation.py``), on top of the time the detection, the task-fit gate and its
+offer take. The *direction* law compares directions only,
+:math:`r_i = -s^2 w \\|\\dot x_r / |\\dot x_r| - f_i / |f_i|\\|^2 = -2 s^2 w (1 - \\cos\\theta_i)`, with
+the reference speed :math:`s` = :data:`~lfd_ds.interaction.adaptation_law.DIRECTION_SPEED`
+(0.2 m/s): the same switch takes 0.93 s whatever the person's speed. The null DS (no direction)
+gets :math:`r_0 = -s^2 w`, the value of a field 60 degrees off the motion, so a motion that no task
+comes within 60 degrees of moves the beliefs to the null DS; a zero field counts the same. The
+weight :math:`w` is 0 below :data:`~lfd_ds.interaction.adaptation_law.DIRECTION_MIN_SPEED`
+(0.02 m/s), 1 from :data:`~lfd_ds.interaction.adaptation_law.DIRECTION_FULL_SPEED` (0.05 m/s) and
+grows as a square between: the direction of a robot settling at an attractor while h drains is
+noise, and a weight that only faded there (``min(1, v / 0.05)`` or its square) let the beliefs
+wander to another task in the seconds h takes to drain, and the robot stopped 10-15 mm short of
+the attractor (docs/guards.md, "Judging a detected guidance by its direction").
+
+What it gives up is the matching law's caution: a brief motion in a task's direction (a 200 ms
+shove at an attractor, h up to 0.46) moves the beliefs as much as a person's guidance would. The
+task-fit gate therefore offers it only for a *detected* guidance
+(:class:`~lfd_ds.interaction.task_fit.TaskFitGate` ``detected_law``): the matching law until h
+reaches 0.5, the direction law from then until the guidance ends; off by default, as it also
+commits sooner near a point that is no task (measured in :mod:`lfd_ds.interaction.task_fit`).
+Fig. 8 tells the same story with it (``lfd-ds paper fig8``, ``proposed_direction_law``). Why
+stability holds: a law only
+changes how the beliefs move on the simplex; the robot still follows a convex combination of
+certified stable DS.
 * **Clipping and renormalisation kept** as in the code (renormalisation since 2017-07).
 * **Faults never reach the command.** A non-finite position keeps the previous beliefs and the
   previous task velocities; a non-finite task velocity is replaced by zero (as the LASA DS nodes
@@ -194,8 +225,8 @@ class TaskAdaptation:
         ``None`` lets the null DS compete like any task.
     dim : int, optional
         State dimension d; taken from the tasks' ``dim`` attributes or the first call otherwise.
-    law : {"authors", "matching"}
-        Raw-update law (:data:`LAWS`; the second law is explained in the module docstring).
+    law : {"authors", "matching", "direction"}
+        Raw-update law (:data:`LAWS`; the second and third laws are explained in the module docstring).
 
     Attributes
     ----------
@@ -248,7 +279,7 @@ class TaskAdaptation:
             raise ConfigError(f"tasks must share one state dimension, found dimensions {sorted(dims)}")
         self.gain = gain
         self.law = law
-        self._matching = _law(law)
+        self._law = _law(law)
         self.null_margin = bool(null_margin)
         self.null_lockout = null_lockout
         self._fns: tuple[DS, ...] = tuple(fns)
@@ -429,7 +460,11 @@ class TaskAdaptation:
 
     __call__ = step
 
-    def _step(self, xl: list[float], vl: list[float], dt: float, update: bool = True) -> list[float]:
+    def _step(self, xl: list[float], vl: list[float], dt: float, update: bool = True,
+              law: str | None = None) -> list[float]:
+        """:meth:`step` on lists; ``law`` (one of :data:`LAWS`, checked by the caller) overrides the
+        adaptation's law for this update (:class:`~lfd_ds.interaction.task_fit.TaskFitGate`'s
+        ``detected_law``)."""
         d = self._dim
         if not all(math.isfinite(a) for a in xl):
             self._fault("non-finite position: previous beliefs and task velocities kept")
@@ -451,7 +486,7 @@ class TaskAdaptation:
             update = False
         if update:
             result = _adaptation_step(self._b, F, vl, self.gain * dt, self.null_margin, self.null_lockout,
-                                      self._matching)
+                                      self._law if law is None else law)
             if result is None:
                 self._fault("belief update overflowed: beliefs kept")
             else:

@@ -1,6 +1,6 @@
 """The task-adaptation law as pure functions: one belief update of Khoramshahi & Billard (2019).
 
-The update order, the parameters and the two laws (``"authors"``, ``"matching"``) are described
+The update order, the parameters and the laws (``"authors"``, ``"matching"``, ``"direction"``) are described
 in :mod:`lfd_ds.interaction.adaptation`, whose :class:`~lfd_ds.interaction.adaptation.TaskAdaptation`
 is the stateful shell around these functions. Here: the raw update ``r`` (eq. 10 of [1], or the
 velocity-matching law), the winner-take-all projection of the beliefs, one full step, and the
@@ -29,20 +29,37 @@ __all__ = [
     "DEFAULT_GAIN",
     "NULL_NAME",
     "LAWS",
+    "DIRECTION_SPEED",
+    "DIRECTION_MIN_SPEED",
+    "DIRECTION_FULL_SPEED",
 ]
 
 #: The raw-update laws (``law=``). ``"authors"``: the authors' law, ``r_i = -||x_r' - f_i||^2 -
 #: 2 f_i^T (x_d' - b_i f_i)`` (step 1 of the docstring of :mod:`lfd_ds.interaction.adaptation`).
 #: ``"matching"``: the velocity-matching law ``r_i = -||x_r' - f_i||^2`` for every candidate (the
 #: null DS too, whose field is zero; no null margin): the beliefs flow to the field nearest to the
-#: measured velocity.
-LAWS = ("authors", "matching")
+#: measured velocity. ``"direction"``: the matching law on directions, ``r_i = -s^2 w(|x_r'|)
+#: ||x_r'/|x_r'| - f_i/|f_i| ||^2`` with ``s`` = :data:`DIRECTION_SPEED`, a weight ``w`` that is 0
+#: below :data:`DIRECTION_MIN_SPEED` and 1 from :data:`DIRECTION_FULL_SPEED`, and ``r_0 = -s^2 w``
+#: for the null DS (a task more than 60 degrees off the motion loses to it); see
+#: :mod:`lfd_ds.interaction.adaptation`.
+LAWS = ("authors", "matching", "direction")
+
+#: The direction law's reference speed ``s`` (m/s): its raw updates are those of the matching law
+#: for unit directions scaled to this speed, whatever the speeds of the person and of the fields.
+DIRECTION_SPEED = 0.2
+#: Below this speed of the robot (m/s) the direction law does not move the beliefs: the direction
+#: of a robot settling at an attractor while h drains is noise.
+DIRECTION_MIN_SPEED = 0.02
+#: From this speed (m/s) its updates have their full weight; between the two they grow as the
+#: square of ``(v - DIRECTION_MIN_SPEED) / (DIRECTION_FULL_SPEED - DIRECTION_MIN_SPEED)``.
+DIRECTION_FULL_SPEED = 0.05
 
 
-def _law(law: str) -> bool:
+def _law(law: str) -> str:
     if law not in LAWS:
         raise ConfigError(f"law: expected one of {LAWS}, found {law!r}")
-    return law == "matching"
+    return law
 
 
 #: Default continuous-time gain :math:`\epsilon_{cont}` in 1/s per (m/s)^2, for task speeds of
@@ -62,10 +79,12 @@ NULL_NAME = "null"
 # --------------------------------------------------------------------------------------------
 
 def _raw_update(b: list[float], F: list[list[float]], v: list[float], null_margin: bool,
-                matching: bool = False) -> list[float]:
+                law: str = "authors") -> list[float]:
     K, d = len(b), len(v)
-    if matching:
+    if law == "matching":
         return _raw_update_matching(F, v)
+    if law == "direction":
+        return _raw_update_direction(F, v)
     xd = [0.0] * d
     for i in range(K):
         bi, Fi = b[i], F[i]
@@ -104,6 +123,31 @@ def _raw_update_matching(F: list[list[float]], v: list[float]) -> list[float]:
     return r
 
 
+def _raw_update_direction(F: list[list[float]], v: list[float]) -> list[float]:
+    """``r_i = -s^2 w ||v/|v| - f_i/|f_i| ||^2 = -2 s^2 w (1 - cos theta_i)``; ``-s^2 w`` for the null DS
+    and any field that is zero (no direction); all zero below :data:`DIRECTION_MIN_SPEED`."""
+    vv = 0.0
+    for a in v:
+        vv += a * a
+    speed = math.sqrt(vv)
+    if not speed >= DIRECTION_MIN_SPEED or speed == 0.0:
+        return [0.0] * len(F)
+    fade = (speed - DIRECTION_MIN_SPEED) / (DIRECTION_FULL_SPEED - DIRECTION_MIN_SPEED)
+    w = DIRECTION_SPEED * DIRECTION_SPEED * min(1.0, fade ** 2)
+    u = [a / speed for a in v]
+    r = []
+    for Fi in F:
+        ff = fu = 0.0
+        for fij, uj in zip(Fi, u, strict=True):
+            ff += fij * fij
+            fu += uj * fij
+        if ff > 0.0:
+            r.append(-2.0 * w * (1.0 - fu / math.sqrt(ff)))
+        else:
+            r.append(-w)
+    return r
+
+
 def _winner_take_all(b: list[float], r: list[float]) -> tuple[list[float], int]:
     K = len(r)
     w = 0
@@ -128,8 +172,8 @@ def _winner_take_all(b: list[float], r: list[float]) -> tuple[list[float], int]:
 
 def _adaptation_step(b: list[float], F: list[list[float]], v: list[float], rate: float,
                      null_margin: bool, null_lockout: float | None,
-                     matching: bool = False) -> tuple[list[float], int] | None:
-    r = _raw_update(b, F, v, null_margin, matching)
+                     law: str = "authors") -> tuple[list[float], int] | None:
+    r = _raw_update(b, F, v, null_margin, law)
     if not all(math.isfinite(a) for a in r):
         return None
     locked = null_lockout is not None and b[0] < null_lockout
@@ -170,7 +214,7 @@ def raw_update(beliefs: npt.ArrayLike, velocities: npt.ArrayLike, x_dot_real: np
         Measured velocity :math:`\\dot x_r` in m/s.
     null_margin : bool
         Apply the authors' margin that makes the null DS harder to win.
-    law : {"authors", "matching"}
+    law : {"authors", "matching", "direction"}
         See :data:`LAWS`.
 
     Returns

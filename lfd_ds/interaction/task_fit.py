@@ -65,6 +65,23 @@ adds the missing case:
   it carry at 45 %, and a similar-task switch is recognised only at the let-go; with 0.4 s, Fig. 13
   reproduces and a recognition comes up to 0.4 s later (2 of 15 held-out similar switches then
   took 2.13-2.20 s, over the 2 s target), while every point that is no task is left alone.
+* **Judging a detected guidance by its direction** (``detected_law``; off by default, also in
+  the ``proposed`` controllers; a scenario's ``[control] fit_detected_law`` turns it on). From
+  the tick h reaches ``h_passive`` until the guidance ends, the adaptation's beliefs move by ``detected_law``
+  instead of its own law: the direction law (:mod:`lfd_ds.interaction.adaptation`) compares the
+  directions of the guided motion and of the fields, whatever their speeds, so a person guiding a
+  committed robot slowly toward a task 30 degrees away is recognised sooner than by the
+  velocity-matching law, whose updates shrink with both speeds. Before the detection, and for a
+  contact never detected, the matching law's caution stays: a 200 ms shove at an attractor (h up
+  to 0.46) moves the robot a little and then leaves it on its task, where the direction law alone
+  switched it to the task the shove pointed at and the robot drove 38 cm (tuning seed 2 of
+  ``dist-shove-200ms-rest``). The evidence, the fit and the offer are as above.
+  Why it is off: it commits sooner near a point that is no task as well. Measured on the default
+  suite (docs/guards.md, "Judging a detected guidance by its direction"): on the tuning seeds 0-4
+  it met every target in 282 of 320 runs against 278, on the fresh seeds 20-24 in 283 against
+  286: similar-task switches 14/15 against 13/15 there, but a person guiding to a point beside
+  reach-left was switched to it (a wrong switch, 18 cm of goal error) and three runs lost their
+  deviation target by 0.7-1.9 mm.
 * **Hold.** A detected guidance (h reached ``h_passive``) that ends (h falls below ``h_guided``)
   while no task explains it leaves the robot where the person left it (a bump that only nudges h
   changes nothing): the beliefs are set to the null DS, ``x_t' = 0``, and only a
@@ -107,6 +124,7 @@ import numpy.typing as npt
 
 from lfd_ds.errors import ConfigError
 from lfd_ds.interaction.adaptation import TaskAdaptation
+from lfd_ds.interaction.adaptation_law import LAWS
 
 __all__ = ["TaskFitGate"]
 
@@ -155,6 +173,12 @@ class TaskFitGate:
         Least hand-on time (s) of a detected contact that no task explained for its end to be a
         hold; a shorter one is a bump, and the robot returns to the beliefs it had before it.
         None (default) or 0: every such contact ends in a hold.
+    detected_law : {"authors", "matching", "direction"} or None
+        The belief-update law (:data:`~lfd_ds.interaction.adaptation_law.LAWS`) from the moment a
+        guidance is detected (h reached ``h_passive``) until it ends (h below ``h_guided``); before
+        that, and for contacts never detected, the adaptation's own law. None (default): the
+        adaptation's own law throughout. See the module docstring ("Judging a detected guidance
+        by its direction").
     """
 
     #: The controller passes h and the force to :meth:`step`.
@@ -180,6 +204,7 @@ class TaskFitGate:
         oppose_window: float | None = None,
         offer_time: float | None = None,
         min_guidance: float | None = None,
+        detected_law: str | None = None,
     ):
         if not isinstance(adaptation, TaskAdaptation):
             raise ConfigError(f"adaptation: expected a TaskAdaptation, found {type(adaptation).__name__}")
@@ -206,6 +231,9 @@ class TaskFitGate:
                 raise ConfigError(f"{name}: expected a number >= 0, found {v!r}")
         if not (math.isfinite(assist) and 0.0 < assist <= 1.0):
             raise ConfigError(f"assist: expected a share in (0, 1], found {assist!r}")
+        if detected_law is not None and detected_law not in LAWS:
+            raise ConfigError(f"detected_law: expected one of {LAWS} or None, found {detected_law!r}")
+        self.detected_law = detected_law
         self.adaptation = adaptation
         self.assist = float(assist)
         self.release_force = float(release_force)
@@ -350,7 +378,8 @@ class TaskFitGate:
         self._passive_ok = guided and not self._bump and (h >= self.h_passive or self._passive_ok)
         self._guided = guided
         ad = self.adaptation
-        xt = ad._step(xl, vl, dt, guided and not self._bump)
+        law = self.detected_law if self._passive_ok else None
+        xt = ad._step(xl, vl, dt, guided and not self._bump, law)
         w = ad.winner
         if guided:
             if w != self._winner:  # a new winner must show its fit anew

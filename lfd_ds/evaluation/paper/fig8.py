@@ -202,8 +202,10 @@ def run(seed: int = 0, **params) -> FigureResult:
         "h_final": float(h[-1]),
         "admittance_speed_max_mps": float(np.max(np.linalg.norm(prop.admittance_velocity, axis=1))),
     })
-    # the velocity-matching law of lfd_ds' proposed controller (gain 100 s/m^2): the same story?
+    # the belief laws of lfd_ds' proposed controller (gain 100 s/m^2; the direction law now, the
+    # velocity-matching law before): the same story?
     matching = _metrics(p, run_proposed(p, law="matching", gain=100.0))
+    direction = _metrics(p, run_proposed(p, law="direction", gain=100.0))
     imp_runs = [run_impedance(p, D, F) for D, F in cases]
     impedance = {_case_name(D, F): {"damping": D, "human_max_force_N": F, **_metrics(p, r)}
                  for (D, F), r in zip(cases, imp_runs, strict=True)}
@@ -211,6 +213,7 @@ def run(seed: int = 0, **params) -> FigureResult:
     numbers = {
         "proposed": proposed,
         "proposed_matching_law": matching,
+        "proposed_direction_law": direction,
         "impedance": impedance,
         "adaptation_gain": float(p["adaptation_gain"]),
         "adaptation_gain_per_event_at_125Hz": float(p["adaptation_gain"]) / 125.0,
