@@ -81,7 +81,8 @@ adds the missing case:
   it met every target in 282 of 320 runs against 278, on the fresh seeds 20-24 in 283 against
   286: similar-task switches 14/15 against 13/15 there, but a person guiding to a point beside
   reach-left was switched to it (a wrong switch, 18 cm of goal error) and three runs lost their
-  deviation target by 0.7-1.9 mm.
+  deviation target by 0.7-1.9 mm; with a 0.6 s offer, on fresh seeds 30-34, 289 against 291, the
+  wrong switch twice.
 * **Hold.** A detected guidance (h reached ``h_passive``) that ends (h falls below ``h_guided``)
   while no task explains it leaves the robot where the person left it (a bump that only nudges h
   changes nothing): the beliefs are set to the null DS, ``x_t' = 0``, and only a
