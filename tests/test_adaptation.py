@@ -452,6 +452,15 @@ def test_direction_law_matches_its_formula_and_ignores_speeds():
     np.testing.assert_allclose(half, 0.25 * full, rtol=1e-12)
 
 
+def test_direction_law_overflow_is_a_fault_not_a_direction():
+    F = np.vstack([np.zeros(2), _unit(0, 0.2), _unit(40, 0.2)])
+    assert np.all(np.isnan(raw_update([0.0, 1.0, 0.0], F, [1e200, 1e200], law="direction")))
+    ta = TaskAdaptation({"a": linear_field(_unit(0, 0.2)), "b": linear_field(_unit(40, 0.2))},
+                        initial="a", gain=100.0, law="direction")
+    ta.step([0.0, 0.0], [1e200, 1e200], 0.001)
+    assert ta.n_faults == 1 and ta.beliefs[1] == 1.0
+
+
 def test_direction_law_gives_the_null_ds_a_motion_no_task_explains():
     F = np.vstack([np.zeros(2), _unit(0, 0.2), _unit(180, 0.2)])
     b = np.array([0.0, 1.0, 0.0])

@@ -189,8 +189,8 @@ def test_the_matching_law_of_the_guarded_controller_tells_the_same_story(result)
 
 
 def test_the_direction_law_of_the_guarded_controller_tells_the_same_story(result):
-    """The direction law (``proposed``'s belief update now, gain 100 s/m^2) also switches f2 -> f1
-    inside the paper's window, after h rises, and ends on f1."""
+    """The direction law (opt-in in ``proposed``; here on the whole contact, gain 100 s/m^2) also
+    switches f2 -> f1 inside the paper's window, after h rises, and ends on f1."""
     m = result.numbers["proposed_direction_law"]
     assert m["switched"] and m["final_beliefs"]["f1"] > 0.999
     assert 0.45 <= m["switch_time_s"] <= 0.6

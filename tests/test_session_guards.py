@@ -96,6 +96,15 @@ def test_the_bump_rule_keeps_a_shoved_robot_on_its_task(task_models):
     assert off.false_detections == 1 and off.final_error_m[0] > 0.1
 
 
+def test_matching_law_switches_a_committed_robot_to_a_similar_task(task_models):
+    sc = load_scenario("scenarios/suites/default/switch-reach-front-low.toml")
+    on = _run(task_models, sc, reference=False).metrics
+    assert on.recognition_time_s[0] is not None and on.recognition_time_s[0] <= 2.0
+    off = _run(task_models, sc, PROPOSED.replace(adaptation_law="authors", adaptation_gain=40.0),
+               reference=False).metrics
+    assert off.recognition_time_s[0] is None or off.recognition_time_s[0] > 2.0
+
+
 def test_direction_law_switches_a_committed_robot_to_a_similar_task(task_models):
     """Seed 3 of "front, high" (a tuning seed): judged by its direction once detected (opt-in,
     ``detected_law``), the guidance is recognised within 2 s; with the velocity-matching law

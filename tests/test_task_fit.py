@@ -289,4 +289,4 @@ def test_detected_law_moves_the_beliefs_only_once_the_guidance_is_detected():
     assert plain.internal_beliefs[1] < 1.0              # h = 0.3 is guided: the beliefs did move
     _drive(plain, v, f, 0.6, 0.1)
     _drive(judged, v, f, 0.6, 0.1)
-    assert judged.internal_beliefs[1] != plain.internal_beliefs[1]
+    assert judged.internal_beliefs[2] > plain.internal_beliefs[2]   # sooner toward b, which fits

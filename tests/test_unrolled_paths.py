@@ -72,10 +72,10 @@ def test_clamp_norm_and_sanitize_force_3_d_paths_equal_the_loops():
             else:
                 ref = _tank.clamp_norm(list(v) + [0.0], limit)[:3]   # the 4-D loop: same sum, + 0.0
                 assert _same(out, ref)
-        for max_force in (None, 5.0, 300.0):
+        for max_force in (None, 5.0, 300.0, 1e200):   # 1e200: the squared range overflows
             f, fault = _tank.sanitize_force(v, max_force)
             finite = all(math.isfinite(a) for a in v)
-            bad = not finite or (max_force is not None and _norm_loop(v) > max_force ** 2)
+            bad = not finite or (max_force is not None and _norm_loop(v) > max_force * max_force)
             assert fault == bad
             assert _same(f, [0.0, 0.0, 0.0] if bad else v)
 
@@ -116,13 +116,14 @@ def test_spike_filter_fast_tick_equals_spike_filter_step():
     samples = samples.tolist()
     for k in range(11, 6000, 89):
         samples[k][k % 3] = math.nan
-    filt = SpikeFilter(3, 1e-3)
-    accepted, pending = [0.0] * 3, None
-    for s in samples:
-        out = filt.step(s)
-        ref, accepted, pending, status = spike_filter_step(s, accepted, pending, filt.jump, filt.max_force)
-        assert _same(out, ref) and filt.status == status
-        assert _same(filt._accepted, accepted)
+    for jump, max_force in ((25.0, 300.0), (1e200, 1e200)):   # the second: squares that overflow
+        filt = SpikeFilter(3, 1e-3, jump=jump, max_force=max_force)
+        accepted, pending = [0.0] * 3, None
+        for s in samples + [[math.inf, 0.0, 0.0], [1e200, 0.0, 0.0], [0.0, -math.inf, 0.0]]:
+            out = filt.step(s)
+            ref, accepted, pending, status = spike_filter_step(s, accepted, pending, jump, max_force)
+            assert _same(out, ref) and filt.status == status, (s, filt.status, status)
+            assert _same(filt._accepted, accepted)
 
 
 @pytest.mark.parametrize("step_time", [0.1, None])

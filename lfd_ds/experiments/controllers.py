@@ -246,7 +246,7 @@ class ControllerConfig:
     control_hz : float
     spike_filter, bias_estimate, task_fit : bool
         The guards (module docstring).
-    adaptation_law : {"authors", "matching"}
+    adaptation_law : {"authors", "matching", "direction"}
     commit : {"explained", "offer", "let-go"}
         When the task-fit gate commits to a task that explains the guidance: at once
         ("explained", the default of the class), after offering :data:`LET_GO_ASSIST` of its
@@ -258,9 +258,11 @@ class ControllerConfig:
         (:class:`~lfd_ds.interaction.probe_gate.ProbeGate` with :data:`PROBE_GATE`; the force
         controllers, ``wrench = "force"``). Off by default: a probe is a small motion no one asked for.
     task_fit_params : dict
-        Arguments of the task-fit gate other than its defaults (``fit_angle``, ``window``,
-        ``evidence``, ``oppose_window``; a scenario's ``[control] fit_angle``, ``fit_window``,
-        ``fit_evidence``, ``fit_oppose_window``), for example ``{"fit_angle": 25.0}``.
+        Arguments of the task-fit gate other than its defaults (:data:`TASK_FIT_PARAMS`:
+        ``fit_angle``, ``window``, ``evidence``, ``oppose_window``, ``offer_time``,
+        ``min_guidance``, ``detected_law``; a scenario's ``[control] fit_angle``, ``fit_window``,
+        ``fit_evidence``, ``fit_oppose_window``, ``fit_offer_time``, ``fit_min_guidance``,
+        ``fit_detected_law``), for example ``{"fit_angle": 25.0}``.
     limits : CommandLimits or None
         Speed and acceleration limits on every command (the workspace box comes from the tasks).
     bias_steps : bool
@@ -493,8 +495,9 @@ def apply_control(config: ControllerConfig, control) -> ControllerConfig:
     ``ds`` applies to every controller; ``composition`` to the detector controllers (the fixed
     baselines have no h to scale with); ``wrench = "full"`` to the detector controllers (tank or
     learned gate): the fixed baselines run such a scenario on the force, holding the orientation;
-    ``commit`` and the gate's ``fit_angle``, ``fit_window``, ``fit_evidence`` and
-    ``fit_oppose_window`` to the controllers with the task-fit gate, when they run the task
+    ``commit`` and the gate's ``fit_angle``, ``fit_window``, ``fit_evidence``,
+    ``fit_oppose_window``, ``fit_offer_time``, ``fit_min_guidance`` and ``fit_detected_law`` to the
+    controllers with the task-fit gate, when they run the task
     adaptation (the file's values over the controller's own ``task_fit_params``); ``probe`` to
     the guarded detector controllers (``proposed``, ``proposed-learned``; not ``paper``, the
     method as published) on force scenarios (``wrench = "force"``); ``bias_steps`` to the controllers

@@ -60,8 +60,8 @@ def sanitize_force(force: Sequence[float], max_force: float | None) -> tuple[lis
     if len(force) == 3:  # the 1 kHz loop's common case: a finite in-range sample, in one test
         f0, f1, f2 = force
         s = f0 * f0 + f1 * f1 + f2 * f2   # NaN or inf if a component is not finite
-        if (s <= max_force * max_force) if max_force is not None else _isfinite(s):
-            return [f0, f1, f2], False
+        if _isfinite(s) and (max_force is None or s <= max_force * max_force):
+            return [f0, f1, f2], False    # (an overflowing sum goes the general way)
     for f in force:
         if not _isfinite(f):
             return [0.0] * len(force), True

@@ -81,8 +81,8 @@ as the authors' law, :mod:`lfd_ds.evaluation.paper.fig8`). The proposed controll
 :class:`~lfd_ds.interaction.task_fit.TaskFitGate`, which also updates the beliefs only while someone
 guides.
 
-A third law: directions (``law="direction"``; the proposed controller's)
-------------------------------------------------------------------------
+A third law: directions (``law="direction"``; opt-in behind the task-fit gate)
+-----------------------------------------------------------------------------
 The matching law's raw updates differ between two tasks by
 :math:`2 |\\dot x_r| |f| (\\cos\\theta_k - \\cos\\theta_m)` (equal field speeds :math:`|f|`): they shrink
 with the speed of the person's motion and of the fields, so a person guiding at 0.1 m/s, slower
@@ -93,7 +93,8 @@ offer take. The *direction* law compares directions only,
 the reference speed :math:`s` = :data:`~lfd_ds.interaction.adaptation_law.DIRECTION_SPEED`
 (0.2 m/s): the same switch takes 0.93 s whatever the person's speed. The null DS (no direction)
 gets :math:`r_0 = -s^2 w`, the value of a field 60 degrees off the motion, so a motion that no task
-comes within 60 degrees of moves the beliefs to the null DS; a zero field counts the same. The
+comes within 60 degrees of moves the beliefs to the null DS (unless it is locked out,
+``null_lockout``); a zero field counts the same. The
 weight :math:`w` is 0 below :data:`~lfd_ds.interaction.adaptation_law.DIRECTION_MIN_SPEED`
 (0.02 m/s), 1 from :data:`~lfd_ds.interaction.adaptation_law.DIRECTION_FULL_SPEED` (0.05 m/s) and
 grows as a square between: the direction of a robot settling at an attractor while h drains is

@@ -1,10 +1,11 @@
 """The task-adaptation law as pure functions: one belief update of Khoramshahi & Billard (2019).
 
-The update order, the parameters and the laws (``"authors"``, ``"matching"``, ``"direction"``) are described
-in :mod:`lfd_ds.interaction.adaptation`, whose :class:`~lfd_ds.interaction.adaptation.TaskAdaptation`
-is the stateful shell around these functions. Here: the raw update ``r`` (eq. 10 of [1], or the
-velocity-matching law), the winner-take-all projection of the beliefs, one full step, and the
-switching margin between two tasks.
+The update order, the parameters and the laws (``"authors"``, ``"matching"``, ``"direction"``) are
+described in :mod:`lfd_ds.interaction.adaptation`, whose
+:class:`~lfd_ds.interaction.adaptation.TaskAdaptation` is the stateful shell around these
+functions. Here: the raw update ``r`` (eq. 10 of [1], the velocity-matching law or the direction
+law), the winner-take-all projection of the beliefs, one full step, and the switching margin
+between two tasks.
 
 References
 ----------
@@ -130,6 +131,8 @@ def _raw_update_direction(F: list[list[float]], v: list[float]) -> list[float]:
     for a in v:
         vv += a * a
     speed = math.sqrt(vv)
+    if speed == math.inf:            # the squared speed overflowed: no direction to trust
+        return [math.nan] * len(F)   # (the caller keeps the beliefs and counts a fault)
     if not speed >= DIRECTION_MIN_SPEED or speed == 0.0:
         return [0.0] * len(F)
     fade = (speed - DIRECTION_MIN_SPEED) / (DIRECTION_FULL_SPEED - DIRECTION_MIN_SPEED)
@@ -141,7 +144,9 @@ def _raw_update_direction(F: list[list[float]], v: list[float]) -> list[float]:
         for fij, uj in zip(Fi, u, strict=True):
             ff += fij * fij
             fu += uj * fij
-        if ff > 0.0:
+        if ff == math.inf:
+            r.append(math.nan)
+        elif ff > 0.0:
             r.append(-2.0 * w * (1.0 - fu / math.sqrt(ff)))
         else:
             r.append(-w)

@@ -165,8 +165,10 @@ class SpikeFilter:
             b0, b1, b2 = self._accepted
             d0, d1, d2 = f0 - b0, f1 - b1, f2 - b2
             m, j = self.max_force, self.jump
-            # a NaN or inf component makes the first sum NaN or inf, which fails the range test
-            if f0 * f0 + f1 * f1 + f2 * f2 <= m * m and d0 * d0 + d1 * d1 + d2 * d2 <= j * j:
+            # a NaN or inf component makes the sum NaN or inf, which fails the test (and so does a
+            # finite sample whose sum overflows: the general code judges it)
+            s = f0 * f0 + f1 * f1 + f2 * f2
+            if math.isfinite(s) and s <= m * m and d0 * d0 + d1 * d1 + d2 * d2 <= j * j:
                 out = self._accepted = [f0, f1, f2]
                 self.status = "ok"
                 self._dark = 0

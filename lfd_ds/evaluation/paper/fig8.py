@@ -202,8 +202,9 @@ def run(seed: int = 0, **params) -> FigureResult:
         "h_final": float(h[-1]),
         "admittance_speed_max_mps": float(np.max(np.linalg.norm(prop.admittance_velocity, axis=1))),
     })
-    # the belief laws of lfd_ds' proposed controller (gain 100 s/m^2; the direction law now, the
-    # velocity-matching law before): the same story?
+    # lfd_ds' other belief laws at the proposed controller's gain (100 s/m^2), each on every
+    # contact: the velocity-matching law (proposed's) and the direction law (opt-in there, once a
+    # guidance is detected): the same story?
     matching = _metrics(p, run_proposed(p, law="matching", gain=100.0))
     direction = _metrics(p, run_proposed(p, law="direction", gain=100.0))
     imp_runs = [run_impedance(p, D, F) for D, F in cases]
