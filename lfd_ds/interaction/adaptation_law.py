@@ -133,7 +133,7 @@ def _raw_update_direction(F: list[list[float]], v: list[float]) -> list[float]:
     speed = math.sqrt(vv)
     if speed == math.inf:            # the squared speed overflowed: no direction to trust
         return [math.nan] * len(F)   # (the caller keeps the beliefs and counts a fault)
-    if not speed >= DIRECTION_MIN_SPEED or speed == 0.0:
+    if not speed >= DIRECTION_MIN_SPEED:
         return [0.0] * len(F)
     fade = (speed - DIRECTION_MIN_SPEED) / (DIRECTION_FULL_SPEED - DIRECTION_MIN_SPEED)
     w = DIRECTION_SPEED * DIRECTION_SPEED * min(1.0, fade ** 2)

@@ -76,19 +76,11 @@ import math
 from collections.abc import Sequence
 
 from lfd_ds.errors import ConfigError
+from lfd_ds.interaction._tank import dot
 
 __all__ = ["BiasEstimator", "bias_update"]
 
 _SQRT_PI_2 = math.sqrt(math.pi) / 2.0
-
-
-def _sum_squares(v: Sequence[float]) -> float:
-    """``sum(x * x)`` added left to right (as :meth:`BiasEstimator._step3` does; ``sum()`` adds
-    floats more exactly from Python 3.12 on, which would part the two paths in the last bit)."""
-    s = 0.0
-    for x in v:
-        s += x * x
-    return s
 
 
 def bias_update(
@@ -302,8 +294,9 @@ class BiasEstimator:
                     d = force[i] - prev[i]
                     j2 += d * d
                     prev[i] = force[i]
+                # dot adds left to right, as _step3 does (sum() adds floats more exactly from 3.12)
                 if j2 > self._jump2 and (h < self.h_quiet and energy < self.energy_quiet
-                                         and _sum_squares(lp) < self.quiet * self.quiet):
+                                         and dot(lp, lp) < self.quiet * self.quiet):
                     self._window = [[force[i] - bias[i] for i in range(n)]]   # judge the next step_time
                     self._base = list(lp)
         s2 = 0.0

@@ -149,8 +149,11 @@ def environments(rows: list[dict]) -> list[dict]:
     first: ``[{"environment": dict or None, "runs": n}, ...]``. More than one means the rows of
     one table were not all computed with the same package versions (a campaign resumed on
     another machine), so a seed need not give the same row in both."""
-    envs = {environment_key(r.get("environment")): r.get("environment") or None for r in rows}
-    counts = Counter(environment_key(r.get("environment")) for r in rows)
+    envs, counts = {}, Counter()
+    for r in rows:
+        key = environment_key(r.get("environment"))
+        envs.setdefault(key, r.get("environment") or None)
+        counts[key] += 1
     return [{"environment": envs[key], "runs": n} for key, n in counts.most_common()]
 
 
