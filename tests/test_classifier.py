@@ -443,3 +443,34 @@ def test_the_ticks_classify_agrees_with_predict_proba_and_rejects_nan():
     nan = list(mid)
     nan[clf._bounds[0][0]] = math.nan
     assert clf.classify(mid)[1] and clf.classify(nan) == (0.0, False)
+
+
+@pytest.mark.parametrize("flag, want", [([], True), (["--bias-steps", "off"], False)])
+def test_the_evaluation_records_its_sessions_with_the_deployed_bias_guard_unless_told(
+    tmp_path, monkeypatch, flag, want
+):
+    """``classifier eval`` records its sessions as the guarded controllers run them, the bias
+    estimate's offset-step rule on (an offset step at rest is absorbed before any detector sees
+    it), and with ``--bias-steps off`` as the training sessions were recorded; the recorder is
+    otherwise the training data's (:func:`recording_controller`)."""
+    import argparse
+
+    import lfd_ds.commands.classifier as cmd
+    from lfd_ds.experiments.detection import recording_controller
+
+    seen = {}
+
+    class Stop(Exception):
+        pass
+
+    def fake(scenarios, seeds, models, *, jobs=None, controller=None):
+        seen["controller"] = controller
+        raise Stop
+
+    monkeypatch.setattr(cmd, "generate_traces", fake)
+    monkeypatch.setattr(cmd, "_models", lambda args: str(tmp_path))
+    parser = argparse.ArgumentParser()
+    cmd.add_arguments(parser)
+    with pytest.raises(Stop):
+        cmd.run(parser.parse_args(["eval", "--out", str(tmp_path), *flag]))
+    assert seen["controller"] == recording_controller().replace(bias_steps=want)

@@ -19,6 +19,7 @@ from lfd_ds.experiments.detection import (
     force_scenarios,
     generate_traces,
     load_logs,
+    recording_controller,
     recording_record,
     save_logs,
     train_classifier,
@@ -77,6 +78,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         nargs="+",
         default=list(EVAL_SEEDS),
         help=f"evaluation seeds (default {' '.join(map(str, EVAL_SEEDS))})",
+    )
+    e.add_argument(
+        "--bias-steps",
+        choices=("on", "off"),
+        default="on",
+        help="the bias estimate's offset-step rule while the sessions are recorded: on (default), as "
+        "the guarded controllers run; off, as the training sessions were recorded",
     )
     p = sub.add_parser("probe", help="probe hands and cables with a small motion: does the force answer?")
     p.add_argument("--seeds", type=int, default=10, help="seeds per case (default 10)")
@@ -140,11 +148,13 @@ def run(args: argparse.Namespace) -> int:
         return 0
     clf = load_classifier(args.classifier or default_classifier_path())
     scenarios = force_scenarios(load_suite(args.suite))
-    traces = generate_traces(scenarios, args.seeds, _models(args), jobs=args.jobs)
+    recorder = recording_controller().replace(bias_steps=args.bias_steps == "on")
+    traces = generate_traces(scenarios, args.seeds, _models(args), jobs=args.jobs, controller=recorder)
     ev = evaluate_classifier(
         clf, traces, tank=LEARNED_TANK, gate=LEARNED_GATE, reference_tank=DETECTOR, held_out=args.held_out
     )
     ev["seeds"] = list(args.seeds)
+    ev["bias_steps"] = recorder.bias_steps
     files = write_evaluation(ev, out)
     print(open(files["md"], encoding="utf-8").read().strip())
     print(f"outputs: {', '.join(str(v) for v in files.values())}")

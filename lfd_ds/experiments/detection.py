@@ -106,10 +106,11 @@ def recording_record() -> dict:
     return {"controller": params}
 
 
-def _one_trace(sc: Scenario, seed: int, models_dir: str) -> dict:
+def _one_trace(sc: Scenario, seed: int, models_dir: str, controller: ControllerConfig | None = None) -> dict:
     models, tasks = worker_models(models_dir)
     trial = draw_trial(sc, seed, tasks)
-    res = run_trial(trial, models, tasks, recording_controller(), seed=seed, reference=False)
+    cfg = recording_controller() if controller is None else controller
+    res = run_trial(trial, models, tasks, cfg, seed=seed, reference=False)
     return {
         "scenario": sc.name,
         "family": sc.family,
@@ -123,14 +124,20 @@ def _one_trace(sc: Scenario, seed: int, models_dir: str) -> dict:
 
 
 def generate_traces(
-    scenarios: Sequence[Scenario], seeds: Iterable[int], models_dir: str, *, jobs: int | None = None
+    scenarios: Sequence[Scenario],
+    seeds: Iterable[int],
+    models_dir: str,
+    *,
+    jobs: int | None = None,
+    controller: ControllerConfig | None = None,
 ) -> list[dict]:
-    """Run every (scenario, seed) with :func:`recording_controller` and keep the detector's inputs."""
+    """Run every (scenario, seed) with ``controller`` (default :func:`recording_controller`) and keep
+    the detector's inputs."""
     seeds = list(seeds)
     work = [(sc, s) for sc in scenarios for s in seeds]
     return list(
         Parallel(n_jobs=jobs or -1, batch_size=1)(
-            delayed(_one_trace)(sc, s, str(models_dir)) for sc, s in work
+            delayed(_one_trace)(sc, s, str(models_dir), controller) for sc, s in work
         )
     )
 

@@ -45,7 +45,14 @@ def evaluation_markdown(ev: dict, title: str = "Guidance classifier") -> str:
         f"P_d {ev['tank']['dissipation']:g} W "
         f"under the gate {ev['gate']}; tank alone: the proposed controller's "
         f"(E_m {ev['reference_tank']['tank_size']:g} J, E_t {ev['reference_tank']['trigger']:g} J, "
-        f"P_d {ev['reference_tank']['dissipation']:g} W).",
+        f"P_d {ev['reference_tank']['dissipation']:g} W)."
+        + (
+            ""
+            if "bias_steps" not in ev
+            else " Recorded with the bias estimate's offset-step rule "
+            + ("on, as the guarded controllers run." if ev["bias_steps"]
+               else "off, as the training data were.")
+        ),
         "",
         "| window accuracy (every tick) | all families | held-out families |",
         "|---|---|---|",
