@@ -106,11 +106,10 @@ def recording_record() -> dict:
     return {"controller": params}
 
 
-def _one_trace(sc: Scenario, seed: int, models_dir: str, controller: ControllerConfig | None = None) -> dict:
+def _one_trace(sc: Scenario, seed: int, models_dir: str, controller: ControllerConfig) -> dict:
     models, tasks = worker_models(models_dir)
     trial = draw_trial(sc, seed, tasks)
-    cfg = recording_controller() if controller is None else controller
-    res = run_trial(trial, models, tasks, cfg, seed=seed, reference=False)
+    res = run_trial(trial, models, tasks, controller, seed=seed, reference=False)
     return {
         "scenario": sc.name,
         "family": sc.family,
@@ -134,6 +133,7 @@ def generate_traces(
     """Run every (scenario, seed) with ``controller`` (default :func:`recording_controller`) and keep
     the detector's inputs."""
     seeds = list(seeds)
+    controller = recording_controller() if controller is None else controller
     work = [(sc, s) for sc in scenarios for s in seeds]
     return list(
         Parallel(n_jobs=jobs or -1, batch_size=1)(

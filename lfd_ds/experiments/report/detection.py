@@ -34,6 +34,14 @@ def _false(op: dict) -> str:
     )
 
 
+def _recording_note(ev: dict) -> str:
+    """How the evaluation's sessions were recorded (nothing for evaluations that do not say)."""
+    if "bias_steps" not in ev:
+        return ""
+    how = "on, as the guarded controllers run" if ev["bias_steps"] else "off, as the training data were"
+    return f" Recorded with the bias estimate's offset-step rule {how}."
+
+
 def evaluation_markdown(ev: dict, title: str = "Guidance classifier") -> str:
     acc, held = ev["accuracy"], ev["held_out_accuracy"]
     lines = [
@@ -45,14 +53,7 @@ def evaluation_markdown(ev: dict, title: str = "Guidance classifier") -> str:
         f"P_d {ev['tank']['dissipation']:g} W "
         f"under the gate {ev['gate']}; tank alone: the proposed controller's "
         f"(E_m {ev['reference_tank']['tank_size']:g} J, E_t {ev['reference_tank']['trigger']:g} J, "
-        f"P_d {ev['reference_tank']['dissipation']:g} W)."
-        + (
-            ""
-            if "bias_steps" not in ev
-            else " Recorded with the bias estimate's offset-step rule "
-            + ("on, as the guarded controllers run." if ev["bias_steps"]
-               else "off, as the training data were.")
-        ),
+        f"P_d {ev['reference_tank']['dissipation']:g} W).{_recording_note(ev)}",
         "",
         "| window accuracy (every tick) | all families | held-out families |",
         "|---|---|---|",
