@@ -193,7 +193,7 @@ ROTATION = {"detector_mass": 1.0, "detector_damping": 2.0, "detector_max_acceler
 DETECTOR_KINDS = ("tank", "learned")
 #: The task-fit gate's arguments a configuration (or a scenario's ``[control]``) may set.
 TASK_FIT_PARAMS = ("fit_angle", "window", "evidence", "oppose_window", "offer_time", "min_guidance",
-                   "detected_law")
+                   "detected_law", "switch_by_fit")
 #: The tank under the learned gate: more sensitive than A.6's (the gate rejects what it lets through);
 #: chosen by ``lfd-ds tune`` on training logs (see the README).
 LEARNED_TANK = {**DETECTOR, "tank_size": 1.0, "trigger": 0.5, "dissipation": 1.5}
@@ -536,11 +536,17 @@ def apply_control(config: ControllerConfig, control) -> ControllerConfig:
     fit = control.task_fit
     if fit and config.task_fit and control.ds == "adaptive" and {**config.task_fit_params, **fit} != dict(
             config.task_fit_params):
-        changes["task_fit_params"] = {**config.task_fit_params, **fit}
+        params = changes["task_fit_params"] = {**config.task_fit_params, **fit}
         changes["description"] = (f"{changes.get('description', config.description)}; task-fit gate "
-                                  + ", ".join(f"{k} {v:g}" if isinstance(v, (int, float)) else f"{k} {v}"
-                                              for k, v in changes["task_fit_params"].items()))
+                                  + ", ".join(_param_text(k, v) for k, v in params.items()))
     return config.replace(**changes) if changes else config
+
+
+def _param_text(key: str, value) -> str:
+    """``key value`` for a controller description (numbers in ``g`` format, a switch as true/false)."""
+    if isinstance(value, bool):
+        return f"{key} {str(value).lower()}"
+    return f"{key} {value:g}" if isinstance(value, (int, float)) else f"{key} {value}"
 
 
 def make_task(config: ControllerConfig, tasks, *, initial: str) -> TaskAdaptation | TaskFitGate | FixedTask:

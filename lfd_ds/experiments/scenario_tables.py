@@ -464,6 +464,9 @@ class ControlSpec:
         controller's own (the adaptation's law throughout; ``proposed``: the matching law).
         ``"direction"`` switches to a similar task sooner and commits sooner near a point that is
         no task (docs/guards.md, "Judging a detected guidance by its direction").
+    fit_switch : bool or None
+        Whether, once a guidance is detected, a task other than the beliefs' winner that explains
+        it takes over (the task-fit gate's ``switch_by_fit``); None: the controller's own.
     """
 
     ds: str = "adaptive"
@@ -479,10 +482,11 @@ class ControlSpec:
     probe: bool | None = None
     bias_steps: bool | None = None
     fit_detected_law: str | None = None
+    fit_switch: bool | None = None
 
     #: keys left out of :meth:`Scenario.as_dict` at their default (None)
     OPTIONAL = ("commit", "fit_angle", "fit_window", "fit_evidence", "fit_oppose_window", "fit_offer_time",
-                "fit_min_guidance", "probe", "bias_steps", "fit_detected_law")
+                "fit_min_guidance", "probe", "bias_steps", "fit_detected_law", "fit_switch")
 
     @classmethod
     def from_dict(cls, data, where: str = "control") -> ControlSpec:
@@ -510,13 +514,16 @@ class ControlSpec:
             raise w.fail("bias_steps", "true or false", self.bias_steps)
         if self.fit_detected_law is not None:
             w.choice("fit_detected_law", self.fit_detected_law, LAWS)
+        if self.fit_switch is not None and not isinstance(self.fit_switch, bool):
+            raise w.fail("fit_switch", "true or false", self.fit_switch)
 
     @property
     def task_fit(self) -> dict:
         """The :class:`~lfd_ds.interaction.task_fit.TaskFitGate` arguments the file sets."""
         names = (("fit_angle", "fit_angle"), ("fit_window", "window"), ("fit_evidence", "evidence"),
                  ("fit_oppose_window", "oppose_window"), ("fit_offer_time", "offer_time"),
-                 ("fit_min_guidance", "min_guidance"), ("fit_detected_law", "detected_law"))
+                 ("fit_min_guidance", "min_guidance"), ("fit_detected_law", "detected_law"),
+                 ("fit_switch", "switch_by_fit"))
         return {arg: getattr(self, key) for key, arg in names if getattr(self, key) is not None}
 
     @property

@@ -180,6 +180,10 @@ class TaskFitGate:
         that, and for contacts never detected, the adaptation's own law. None (default): the
         adaptation's own law throughout. See the module docstring ("Judging a detected guidance
         by its direction").
+    switch_by_fit : bool
+        Whether a task other than the beliefs' winner may take over a detected guidance that it
+        explains while the winner does not (see the module docstring, "Switching by the fit").
+        Default False: only the beliefs' winner can explain a guidance.
     """
 
     #: The controller passes h and the force to :meth:`step`.
@@ -206,6 +210,7 @@ class TaskFitGate:
         offer_time: float | None = None,
         min_guidance: float | None = None,
         detected_law: str | None = None,
+        switch_by_fit: bool = False,
     ):
         if not isinstance(adaptation, TaskAdaptation):
             raise ConfigError(f"adaptation: expected a TaskAdaptation, found {type(adaptation).__name__}")
@@ -234,7 +239,10 @@ class TaskFitGate:
             raise ConfigError(f"assist: expected a share in (0, 1], found {assist!r}")
         if detected_law is not None and detected_law not in LAWS:
             raise ConfigError(f"detected_law: expected one of {LAWS} or None, found {detected_law!r}")
+        if not isinstance(switch_by_fit, bool):
+            raise ConfigError(f"switch_by_fit: expected true or false, found {switch_by_fit!r}")
         self.detected_law = detected_law
+        self.switch_by_fit = switch_by_fit
         self.adaptation = adaptation
         self.assist = float(assist)
         self.release_force = float(release_force)
@@ -266,6 +274,8 @@ class TaskFitGate:
         self._cos = 0.0
         self._oppose = 0.0
         self._seen = 0.0
+        k = len(self.adaptation.task_names)
+        self._cand = [[0.0, 0.0, 0.0] for _ in range(k)]  # switch_by_fit: per task, since the detection
         self._winner = -1
         self.explained = True  # not guided: the robot runs its beliefs
         self.committed = True  # the beliefs it runs are its own (not an offer under the hand)
@@ -376,7 +386,10 @@ class TaskFitGate:
                 self.adaptation.reset(0)  # a detected guidance ends and no task explained it: hold
                 self.holding = True
             self.committed = True         # explained at the end, or never detected: the beliefs hold
+        was_passive = self._passive_ok
         self._passive_ok = guided and not self._bump and (h >= self.h_passive or self._passive_ok)
+        if self._passive_ok and not was_passive:
+            self._clear_candidates()  # the candidates' evidence starts when the robot follows the person
         self._guided = guided
         ad = self.adaptation
         law = self.detected_law if self._passive_ok else None
@@ -400,6 +413,16 @@ class TaskFitGate:
                         xt = ad._step(xl, vl, dt, False)   # the prior beliefs' field, this tick
                 if w != 0 and hand_on and not self._bump:
                     self._measure(ad._F[w], vl, fl, dt)
+                if self.switch_by_fit and self._passive_ok and hand_on and not self._bump:
+                    j = self._switch_candidate(ad._F, vl, fl, dt, w)
+                    if j:  # another task explains the detected guidance, the winner does not
+                        ad._b = [0.0] * len(ad._b)
+                        ad._b[j] = 1.0
+                        xt = ad._out = list(ad._F[j])
+                        w = self._winner = j
+                        self._cos, self._oppose, self._seen = self._cand[j]
+                        self.committed = False
+                        self._offered = 0.0
             self.explained = (
                 w != 0
                 and not self._bump
@@ -422,6 +445,7 @@ class TaskFitGate:
                         self.committed = True
                     else:                                   # a light force holds the offer back
                         self._cos, self._oppose, self._seen = 0.0, 0.0, 0.0
+                        self._clear_candidates()              # ... and every task's evidence
                         self.explained = False
                         self._light = 0.0
                         self._offered = 0.0
@@ -447,6 +471,7 @@ class TaskFitGate:
             if on:  # a new push while h is still up: a guidance again, with fresh evidence
                 self._bump = False
                 self._cos, self._oppose, self._seen = 0.0, 0.0, 0.0
+                self._clear_candidates()
             return False
         if on:
             self._hand_time += dt
@@ -485,7 +510,9 @@ class TaskFitGate:
         self._f_lp = math.sqrt(n)
         self._along = a_f / math.sqrt(ff) if ff > 1e-12 else 0.0
 
-    def _measure(self, f: list[float], v: list[float], F: list[float], dt: float) -> None:
+    def _sample(self, f: list[float], v: list[float], F: list[float]) -> tuple[float, float] | None:
+        """This tick's cosine between the motion and the field ``f`` and the force against it, or
+        None if the person does not push or the robot does not move (no evidence)."""
         ff = vv = FF = vf = Ff = 0.0
         for fi, vi, Fi in zip(f, v, F, strict=True):
             ff += fi * fi
@@ -495,12 +522,17 @@ class TaskFitGate:
             Ff += Fi * fi
         fmin, vmin = self.min_force, self.min_speed
         if not (ff > 1e-12 and FF >= fmin * fmin and vv >= vmin * vmin):
-            return
+            return None
         if not math.isfinite(FF + vv):
-            return
+            return None
         nf = math.sqrt(ff)
-        cos = vf / (math.sqrt(vv) * nf)
-        oppose = -Ff / nf
+        return vf / (math.sqrt(vv) * nf), -Ff / nf
+
+    def _measure(self, f: list[float], v: list[float], F: list[float], dt: float) -> None:
+        s = self._sample(f, v, F)
+        if s is None:
+            return
+        cos, oppose = s
         if self._seen == 0.0:
             self._cos, self._oppose = cos, oppose
         else:
@@ -508,6 +540,35 @@ class TaskFitGate:
             self._cos += a * (cos - self._cos)
             self._oppose += ao * (oppose - self._oppose)
         self._seen += dt
+
+    def _clear_candidates(self) -> None:
+        for c in self._cand:
+            c[0] = c[1] = c[2] = 0.0
+
+    def _switch_candidate(self, F: list[list[float]], v: list[float], force: list[float], dt: float,
+                          w: int) -> int:
+        """``switch_by_fit``: update every task's averages since the detection; return the task
+        (index) that explains the guidance best if the winner ``w`` does not, else 0."""
+        a, ao = self._alphas(dt)
+        ev, cfit, ofit = self.evidence, self.cos_fit, self.oppose_force
+        best, best_cos = 0, cfit
+        for i in range(1, len(F)):
+            c = self._cand[i]
+            s = self._sample(F[i], v, force)
+            if s is not None:
+                if c[2] == 0.0:
+                    c[0], c[1] = s
+                else:
+                    c[0] += a * (s[0] - c[0])
+                    c[1] += ao * (s[1] - c[1])
+                c[2] += dt
+            if c[2] >= ev and c[0] >= best_cos and c[1] <= ofit:
+                best, best_cos = i, c[0]
+        if best == 0 or best == w:
+            return 0
+        if (w != 0 and self._seen >= ev and self._cos >= cfit and self._oppose <= ofit):
+            return 0  # the winner explains it: no switch
+        return best
 
     def _alphas(self, dt: float) -> tuple[float, float]:
         """The averages' smoothing factors for a step ``dt``: the angle's, the opposing force's."""
