@@ -290,3 +290,52 @@ def test_detected_law_moves_the_beliefs_only_once_the_guidance_is_detected():
     _drive(plain, v, f, 0.6, 0.1)
     _drive(judged, v, f, 0.6, 0.1)
     assert judged.internal_beliefs[2] > plain.internal_beliefs[2]   # sooner toward b, which fits
+
+
+def _slow_gate(**kwargs):
+    """A gate whose beliefs move slowly (gain 5): a committed robot's beliefs take seconds to
+    follow a guidance toward another task, as between two similar tasks."""
+    return TaskFitGate(TaskAdaptation(_tasks(), initial="a", gain=5.0, law="matching"), **kwargs)
+
+
+def test_switch_by_fit_lets_a_task_the_beliefs_have_not_reached_explain_a_detected_guidance():
+    """A robot on a is guided along b: after 1 s the slow beliefs still favour a, so a gate
+    without ``switch_by_fit`` keeps the robot a passive follower; with it, b's own fit (0 degrees
+    for more than 0.3 s) takes the guidance over and b's beliefs are 1."""
+    def run(**kwargs):
+        g = _slow_gate(**kwargs)
+        _drive(g, [0.0, 0.15], [0.0, 5.0], 0.9, 1.0)
+        return g
+    plain, switched = run(), run(switch_by_fit=True)
+    assert not plain.explained and plain.active_task == "null"     # a passive follower
+    assert plain.internal_beliefs[1] > 0.5                          # the beliefs still favour a
+    assert switched.explained and switched.active_task == "b" and switched.committed
+    np.testing.assert_allclose(switched.internal_beliefs, [0.0, 0.0, 1.0])
+    with pytest.raises(ConfigError, match="switch_by_fit"):
+        _gate(switch_by_fit="yes")
+
+
+def test_switch_by_fit_needs_the_detection_and_leaves_an_explaining_winner_alone():
+    g = _slow_gate(switch_by_fit=True)
+    _drive(g, [0.0, 0.15], [0.0, 5.0], 0.3, 1.0)               # guided, never detected (h < 0.5)
+    assert g.active_task == "a" and g.internal_beliefs[2] < 0.5   # b did not take over
+    g = _slow_gate(switch_by_fit=True)
+    _drive(g, [0.15, 0.0], [5.0, 0.0], 0.9, 1.0)                # along a, the winner: it explains it
+    assert g.explained and g.active_task == "a"
+
+
+def test_a_declined_offer_clears_every_task_s_evidence():
+    """The person holds an offered task back, then keeps a hand on the still robot while h is up
+    and the beliefs drift to a third task: with ``switch_by_fit`` the declined task's earlier fit
+    must not take the guidance over again (without the clearing it did: a wrong switch on tuning
+    seed 3 of ``people-offtask-left-mid-height``)."""
+    tasks = {**_tasks(), "c": LinearDS(-2.0 * np.eye(2), attractor=[-1.0, 0.0], max_speed=0.2)}
+    g = TaskFitGate(TaskAdaptation(tasks, initial="a", gain=100.0, law="matching"), assist=0.45,
+                    switch_by_fit=True)
+    _, x = _drive(g, [0.0, 0.15], [0.0, 5.0], 0.9, 1.5)        # rides along b: offered
+    assert g.offering and g.adaptation.active_task == "b"
+    _, x = _drive(g, [0.0, 0.0], [0.0, -1.2], 0.9, 0.6, x)     # stops short, holding it back lightly
+    assert not g.explained                                      # declined
+    _, x = _drive(g, [-0.01, 0.0], [-3.0, 0.0], 0.9, 3.5, x)   # hand on, the robot (nearly) still
+    assert not g.explained and g.active_task == "null"          # b did not come back ...
+    assert g.adaptation.active_task == "c"                      # ... though the beliefs left it

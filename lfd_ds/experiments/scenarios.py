@@ -78,6 +78,8 @@ one line naming the file, the key, what was expected and what was found)::
     fit_detected_law = "direction"   # the task-fit gate's belief law once a guidance is detected
                                      # (default: the adaptation's own, the matching law of both
                                      # proposed controllers)
+    fit_switch = true                # a task other than the beliefs' winner that explains a detected
+                                     # guidance takes it over (false: only the winner can)
     probe = false                    # true: the guarded controllers probe every contact with a
                                      # 3.2 mm out-and-back motion, follow it only if the force answers
                                      # (interaction/probe_gate.py; force scenarios only)

@@ -83,6 +83,28 @@ adds the missing case:
   reach-left was switched to it (a wrong switch, 18 cm of goal error) and three runs lost their
   deviation target by 0.7-1.9 mm; with a 0.6 s offer, on fresh seeds 30-34, 289 against 291, the
   wrong switch twice.
+* **Switching by the fit** (``switch_by_fit``; a scenario's ``[control] fit_switch``). The
+  beliefs' winner is the only task the rule above judges, and the beliefs are slow to leave a
+  task: the matching law's update between two tasks 30-55 degrees apart is small at guiding
+  speeds, the authors' null-DS lock-out keeps a task-holding robot from the null DS, and a robot
+  that holds (the null DS) after an unexplained part of a guidance has its beliefs pulled to the
+  null DS whenever the person is slower than the task's field. Traced on the default suite: a
+  person guiding a robot on reach-left toward reach-front-low moved within 8 degrees of its field
+  from the detection on, while the beliefs took 1.2 s more to cross 0.5; a conflicting or hesitant
+  person under the learned gate, whose gate closed mid-guidance, was held and never recognised
+  (beliefs at 0.3-0.4 after 3 s). With ``switch_by_fit`` the gate keeps the averages of the rule
+  above for every task, not only the winner, from the tick the guidance is detected (h reached
+  ``h_passive``) and while the hand is on; when the winner does not explain the guidance and
+  another task does, by the same test (``fit_angle``, ``evidence``, ``oppose_force``; the largest
+  averaged cosine if several do), that task takes it over: the adaptation's beliefs become 1 on it
+  and it is offered (or committed to) as the rule above says. A declined offer, a bump's end and a
+  new guidance clear every task's evidence, so a task the hand held back does not come back on its
+  old fit. The test is the one that already decides whether the winner explains a guidance, so a
+  point that is no task, which no task's field fits for 0.3 s within 20 degrees, still ends in a
+  hold. Why it departs from the authors' law: in their law the beliefs alone pick the task, and
+  the guidance must out-run the cross term (eq. 10 of Khoramshahi & Billard, 2019) to move them;
+  here, once a person is detected, the fit of the motion to each task's field picks it, and the
+  law still moves the beliefs in between.
 * **Hold.** A detected guidance (h reached ``h_passive``) that ends (h falls below ``h_guided``)
   while no task explains it leaves the robot where the person left it (a bump that only nudges h
   changes nothing): the beliefs are set to the null DS, ``x_t' = 0``, and only a
@@ -112,7 +134,8 @@ while the gate is closed, the offer's mix while it offers, the adaptation's beli
 Why stability still holds: the gate only chooses, tick by tick, between the adaptation's convex
 combination of certified stable DS and the null DS, or scales that combination by ``assist`` in
 [0, 1] (a convex mix with the null DS, the same as beliefs ``assist b`` and ``1 - assist`` on the
-null task); a bump's return restores an earlier such combination. Each is a stable field
+null task); a bump's return restores an earlier such combination, and a switch by the fit sets the
+beliefs to one task (a vertex of the same simplex). Each is a stable field
 (Appendix A.3), and the detector and the admittance law are untouched.
 """
 
