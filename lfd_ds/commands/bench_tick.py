@@ -105,7 +105,8 @@ def _cases(dim: int):
                                        Admittance(6.0, 60.0, dt, dim=dim), max_speed=1.5)),
         "controller_step_guards_adaptive": (
             "... and the task-fit gate over a matching-law adaptation of 3 linear DS (the session's shape)",
-            guarded(TaskFitGate(TaskAdaptation(tasks, initial="t0", gain=100.0, law="matching")))),
+            guarded(TaskFitGate(TaskAdaptation(tasks, initial="t0", gain=100.0, law="matching"),
+                                switch_by_fit=True))),
     }
     if dim == 3:
         cases["controller_step_guards_probe"] = (

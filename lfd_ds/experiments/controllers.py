@@ -165,7 +165,8 @@ ADMITTANCE = {"mass": 6.0, "damping": 60.0, "max_acceleration": 1.0, "max_veloci
 CONTROLLERS = {
     "proposed": "the paper's method (detector + admittance M 6, D 60 + task adaptation, eq. 12) with the "
                 "robustness guards: spike filter, bias estimate, task-fit gate (a task is offered 0.4 s "
-                "before it is committed to), matching law, command limits",
+                "before it is committed to; a task that fits a detected guidance takes it over), matching "
+                "law, command limits",
     "proposed-learned": "the proposed controller with the learned guidance gate on a more sensitive tank "
                         "(h_eff = h p(guidance), lfd_ds.interaction.learned_detector); the same task-fit "
                         "gate and offer",
@@ -269,6 +270,11 @@ class ControllerConfig:
         With ``bias_estimate``: whether an offset step between two samples, while nothing pushes,
         is absorbed into the estimate at once (:class:`~lfd_ds.interaction.bias.BiasEstimator`
         ``step_time``; step 4 of :mod:`lfd_ds.interaction.bias`).
+    fit_switch : bool
+        With ``task_fit``: whether a task other than the beliefs' winner that explains a detected
+        guidance takes it over (:class:`~lfd_ds.interaction.task_fit.TaskFitGate`
+        ``switch_by_fit``; the proposed controllers' default; a scenario's ``[control]
+        fit_switch`` overrides it).
     """
 
     name: str
@@ -296,6 +302,7 @@ class ControllerConfig:
     task_fit_params: Mapping = field(default_factory=dict)
     probe: bool = False
     bias_steps: bool = True
+    fit_switch: bool = False
 
     def __post_init__(self):
         if self.kind not in KINDS:
@@ -393,6 +400,8 @@ class ControllerConfig:
                          "limits": None if self.limits is None else self.limits.as_dict()}
         if self.bias_estimate and not self.bias_steps:   # only when off: earlier files print as before
             out["guards"]["bias_steps"] = False
+        if self.task_fit and self.fit_switch:            # only when on: earlier files print as before
+            out["guards"]["fit_switch"] = True
         return out
 
     @property
@@ -419,7 +428,7 @@ def controller_config(name: str, adaptation_gain: float | None = None) -> Contro
         common["adaptation_gain"] = PROPOSED_GAIN if adaptation_gain is None else float(adaptation_gain)
         return ControllerConfig(kind="detector", detector=LEARNED_TANK if learned else DETECTOR,
                                 admittance=ADMITTANCE, max_speed=0.5, spike_filter=True, bias_estimate=True,
-                                task_fit=True, commit="offer",
+                                task_fit=True, commit="offer", fit_switch=True,
                                 adaptation_law="matching",
                                 limits=CommandLimits(max_speed=0.5, max_acceleration=2.0), **common)
     if name == "paper":
@@ -568,6 +577,8 @@ def make_task(config: ControllerConfig, tasks, *, initial: str) -> TaskAdaptatio
     params = dict(config.task_fit_params)
     if config.commit == "offer":
         params.setdefault("offer_time", OFFER_TIME)
+    if config.fit_switch:
+        params.setdefault("switch_by_fit", True)
     return TaskFitGate(adaptation, assist=1.0 if config.commit == "explained" else LET_GO_ASSIST, **params)
 
 
