@@ -97,11 +97,25 @@ def test_the_bump_rule_keeps_a_shoved_robot_on_its_task(task_models):
 
 
 def test_matching_law_switches_a_committed_robot_to_a_similar_task(task_models):
+    # the law alone, without the switch by the fit (which switches the authors' law in time too)
     sc = load_scenario("scenarios/suites/default/switch-reach-front-low.toml")
-    on = _run(task_models, sc, reference=False).metrics
+    on = _run(task_models, sc, PROPOSED.replace(fit_switch=False), reference=False).metrics
     assert on.recognition_time_s[0] is not None and on.recognition_time_s[0] <= 2.0
-    off = _run(task_models, sc, PROPOSED.replace(adaptation_law="authors", adaptation_gain=40.0),
-               reference=False).metrics
+    authors = PROPOSED.replace(adaptation_law="authors", adaptation_gain=40.0, fit_switch=False)
+    off = _run(task_models, sc, authors, reference=False).metrics
+    assert off.recognition_time_s[0] is None or off.recognition_time_s[0] > 2.0
+
+
+def test_the_switch_by_the_fit_recognises_a_similar_task_within_2_s(task_models):
+    """Seed 64 of "front, low" (a held-out seed of the campaign that measured it): the guidance
+    fits reach-front-low within 20 degrees from its detection on, and the task takes the
+    guidance over (recognised within 2 s); without the switch the beliefs cross 0.5 later and the
+    recognition misses 2 s."""
+    sc = load_scenario("scenarios/suites/default/switch-reach-front-low.toml")
+    on = _run(task_models, sc, seed=64, reference=False).metrics
+    assert on.recognition_time_s[0] is not None and on.recognition_time_s[0] <= 2.0
+    assert on.passed, on.failed_targets
+    off = _run(task_models, sc, PROPOSED.replace(fit_switch=False), seed=64, reference=False).metrics
     assert off.recognition_time_s[0] is None or off.recognition_time_s[0] > 2.0
 
 
