@@ -565,6 +565,7 @@ class TaskFitGate:
         self._seen += dt
 
     def _clear_candidates(self) -> None:
+        """Forget every task's averages of ``switch_by_fit``."""
         for c in self._cand:
             c[0] = c[1] = c[2] = 0.0
 
@@ -589,7 +590,7 @@ class TaskFitGate:
                 best, best_cos = i, c[0]
         if best == 0 or best == w:
             return 0
-        if (w != 0 and self._seen >= ev and self._cos >= cfit and self._oppose <= ofit):
+        if w != 0 and self._seen >= ev and self._cos >= cfit and self._oppose <= ofit:
             return 0  # the winner explains it: no switch
         return best
 
