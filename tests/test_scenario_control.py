@@ -54,6 +54,7 @@ def _scenario(**kw) -> Scenario:
         ({"control": {"fit_oppose_window": -1}}, "key 'fit_oppose_window': expected a number >= 0, found -1"),
         ({"control": {"fit_offer_time": -0.5}}, "key 'fit_offer_time': expected a number >= 0, found -0.5"),
         ({"control": {"bias_steps": "no"}}, "key 'bias_steps': expected true or false, found 'no'"),
+        ({"control": {"fit_switch": "no"}}, "key 'fit_switch': expected true or false, found 'no'"),
         ({"control": {"fit_min_guidance": "short"}},
          "key 'fit_min_guidance': expected a number >= 0, found 'short'"),
     ],
@@ -249,6 +250,12 @@ def test_the_task_fit_keys_reach_the_gate_and_a_suite_can_set_them(tmp_path):
     steps_off = apply_control(controller_config("proposed"), ControlSpec.from_dict({"bias_steps": False}))
     assert steps_off.bias_steps is False and controller_config("proposed").bias_steps is True
     assert apply_control(controller_config("paper"), ControlSpec.from_dict({"bias_steps": False})).bias_steps
+    assert make_task(controller_config("proposed"), tasks, initial=sc.task).switch_by_fit      # on by default
+    assert make_task(controller_config("proposed-learned"), tasks, initial=sc.task).switch_by_fit
+    switch_off = apply_control(controller_config("proposed"), ControlSpec.from_dict({"fit_switch": False}))
+    assert switch_off.fit_switch is False and not make_task(switch_off, tasks, initial=sc.task).switch_by_fit
+    paper = apply_control(controller_config("paper"), ControlSpec.from_dict({"fit_switch": True}))
+    assert not paper.fit_switch                                            # the paper's method as published
     bump = apply_control(controller_config("proposed"), ControlSpec.from_dict({"fit_min_guidance": 1.0}))
     assert make_task(bump, tasks, initial=sc.task).min_guidance == 1.0
     learned = make_task(controller_config("proposed-learned"), tasks, initial=sc.task)

@@ -194,7 +194,7 @@ ROTATION = {"detector_mass": 1.0, "detector_damping": 2.0, "detector_max_acceler
 DETECTOR_KINDS = ("tank", "learned")
 #: The task-fit gate's arguments a configuration (or a scenario's ``[control]``) may set.
 TASK_FIT_PARAMS = ("fit_angle", "window", "evidence", "oppose_window", "offer_time", "min_guidance",
-                   "detected_law", "switch_by_fit")
+                   "detected_law")
 #: The tank under the learned gate: more sensitive than A.6's (the gate rejects what it lets through);
 #: chosen by ``lfd-ds tune`` on training logs (see the README).
 LEARNED_TANK = {**DETECTOR, "tank_size": 1.0, "trigger": 0.5, "dissipation": 1.5}
@@ -273,8 +273,8 @@ class ControllerConfig:
     fit_switch : bool
         With ``task_fit``: whether a task other than the beliefs' winner that explains a detected
         guidance takes it over (:class:`~lfd_ds.interaction.task_fit.TaskFitGate`
-        ``switch_by_fit``; the proposed controllers' default; a scenario's ``[control]
-        fit_switch`` overrides it).
+        ``switch_by_fit``; on in the proposed controllers; a scenario's ``[control] fit_switch``
+        sets it).
     """
 
     name: str
@@ -510,7 +510,8 @@ def apply_control(config: ControllerConfig, control) -> ControllerConfig:
     adaptation (the file's values over the controller's own ``task_fit_params``); ``probe`` to
     the guarded detector controllers (``proposed``, ``proposed-learned``; not ``paper``, the
     method as published) on force scenarios (``wrench = "force"``); ``bias_steps`` to the controllers
-    with the bias guard. Nothing set: ``config`` itself.
+    with the bias guard; ``fit_switch`` to the controllers with the task-fit gate. Nothing set:
+    ``config`` itself.
     """
     changes = {}
     if control.ds != config.ds:
@@ -542,20 +543,19 @@ def apply_control(config: ControllerConfig, control) -> ControllerConfig:
         changes["bias_steps"] = control.bias_steps
         changes["description"] = (f"{changes.get('description', config.description)}; "
                                   + ("absorbs offset steps" if control.bias_steps else "no offset-step rule"))
+    if (control.fit_switch is not None and config.task_fit and control.ds == "adaptive"
+            and control.fit_switch != config.fit_switch):
+        changes["fit_switch"] = control.fit_switch
+        changes["description"] = (f"{changes.get('description', config.description)}; "
+                                  + ("switches by the fit" if control.fit_switch else "no switch by the fit"))
     fit = control.task_fit
     if fit and config.task_fit and control.ds == "adaptive" and {**config.task_fit_params, **fit} != dict(
             config.task_fit_params):
         params = changes["task_fit_params"] = {**config.task_fit_params, **fit}
         changes["description"] = (f"{changes.get('description', config.description)}; task-fit gate "
-                                  + ", ".join(_param_text(k, v) for k, v in params.items()))
+                                  + ", ".join(f"{k} {v:g}" if isinstance(v, (int, float)) else f"{k} {v}"
+                                              for k, v in params.items()))
     return config.replace(**changes) if changes else config
-
-
-def _param_text(key: str, value) -> str:
-    """``key value`` for a controller description (numbers in ``g`` format, a switch as true/false)."""
-    if isinstance(value, bool):
-        return f"{key} {str(value).lower()}"
-    return f"{key} {value:g}" if isinstance(value, (int, float)) else f"{key} {value}"
 
 
 def make_task(config: ControllerConfig, tasks, *, initial: str) -> TaskAdaptation | TaskFitGate | FixedTask:
@@ -577,9 +577,8 @@ def make_task(config: ControllerConfig, tasks, *, initial: str) -> TaskAdaptatio
     params = dict(config.task_fit_params)
     if config.commit == "offer":
         params.setdefault("offer_time", OFFER_TIME)
-    if config.fit_switch:
-        params.setdefault("switch_by_fit", True)
-    return TaskFitGate(adaptation, assist=1.0 if config.commit == "explained" else LET_GO_ASSIST, **params)
+    return TaskFitGate(adaptation, assist=1.0 if config.commit == "explained" else LET_GO_ASSIST,
+                       switch_by_fit=config.fit_switch, **params)
 
 
 def make_controller(config: ControllerConfig | str, task, dt: float, *, workspace=None):

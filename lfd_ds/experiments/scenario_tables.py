@@ -466,7 +466,8 @@ class ControlSpec:
         no task (docs/guards.md, "Judging a detected guidance by its direction").
     fit_switch : bool or None
         Whether, once a guidance is detected, a task other than the beliefs' winner that explains
-        it takes over (the task-fit gate's ``switch_by_fit``); None: the controller's own.
+        it takes over (``ControllerConfig.fit_switch``, the task-fit gate's ``switch_by_fit``);
+        None: the controller's own (on in both proposed controllers).
     """
 
     ds: str = "adaptive"
@@ -519,11 +520,11 @@ class ControlSpec:
 
     @property
     def task_fit(self) -> dict:
-        """The :class:`~lfd_ds.interaction.task_fit.TaskFitGate` arguments the file sets."""
+        """The :class:`~lfd_ds.interaction.task_fit.TaskFitGate` arguments the file sets
+        (``fit_switch`` is the controller's :attr:`ControllerConfig.fit_switch` instead)."""
         names = (("fit_angle", "fit_angle"), ("fit_window", "window"), ("fit_evidence", "evidence"),
                  ("fit_oppose_window", "oppose_window"), ("fit_offer_time", "offer_time"),
-                 ("fit_min_guidance", "min_guidance"), ("fit_detected_law", "detected_law"),
-                 ("fit_switch", "switch_by_fit"))
+                 ("fit_min_guidance", "min_guidance"), ("fit_detected_law", "detected_law"))
         return {arg: getattr(self, key) for key, arg in names if getattr(self, key) is not None}
 
     @property

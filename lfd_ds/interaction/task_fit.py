@@ -434,18 +434,15 @@ class TaskFitGate:
                         hand_on = on
                     if bumps and self._bump_over(on, dt):
                         xt = ad._step(xl, vl, dt, False)   # the prior beliefs' field, this tick
+                sample = None
                 if w != 0 and hand_on and not self._bump:
-                    self._measure(ad._F[w], vl, fl, dt)
+                    sample = self._sample(ad._F[w], vl, fl)
+                    self._measure(sample, dt)
                 if self.switch_by_fit and self._passive_ok and hand_on and not self._bump:
-                    j = self._switch_candidate(ad._F, vl, fl, dt, w)
+                    j = self._switch_candidate(ad._F, vl, fl, dt, w, sample)
                     if j:  # another task explains the detected guidance, the winner does not
-                        ad._b = [0.0] * len(ad._b)
-                        ad._b[j] = 1.0
-                        xt = ad._out = list(ad._F[j])
-                        w = self._winner = j
-                        self._cos, self._oppose, self._seen = self._cand[j]
-                        self.committed = False
-                        self._offered = 0.0
+                        xt = self._take_over(j)
+                        w = j
             self.explained = (
                 w != 0
                 and not self._bump
@@ -551,8 +548,8 @@ class TaskFitGate:
         nf = math.sqrt(ff)
         return vf / (math.sqrt(vv) * nf), -Ff / nf
 
-    def _measure(self, f: list[float], v: list[float], F: list[float], dt: float) -> None:
-        s = self._sample(f, v, F)
+    def _measure(self, s: tuple[float, float] | None, dt: float) -> None:
+        """Add the winner's sample of this tick (:meth:`_sample`; None: no evidence) to its averages."""
         if s is None:
             return
         cos, oppose = s
@@ -570,15 +567,16 @@ class TaskFitGate:
             c[0] = c[1] = c[2] = 0.0
 
     def _switch_candidate(self, F: list[list[float]], v: list[float], force: list[float], dt: float,
-                          w: int) -> int:
-        """``switch_by_fit``: update every task's averages since the detection; return the task
-        (index) that explains the guidance best if the winner ``w`` does not, else 0."""
+                          w: int, w_sample: tuple[float, float] | None) -> int:
+        """``switch_by_fit``: update every task's averages since the detection (the winner ``w``'s
+        sample of this tick, ``w_sample``, already taken); return the task (index) that explains
+        the guidance best if the winner does not, else 0."""
         a, ao = self._alphas(dt)
         ev, cfit, ofit = self.evidence, self.cos_fit, self.oppose_force
         best, best_cos = 0, cfit
         for i in range(1, len(F)):
             c = self._cand[i]
-            s = self._sample(F[i], v, force)
+            s = w_sample if i == w else self._sample(F[i], v, force)
             if s is not None:
                 if c[2] == 0.0:
                     c[0], c[1] = s
@@ -593,6 +591,20 @@ class TaskFitGate:
         if w != 0 and self._seen >= ev and self._cos >= cfit and self._oppose <= ofit:
             return 0  # the winner explains it: no switch
         return best
+
+    def _take_over(self, j: int) -> list[float]:
+        """Task ``j`` takes the guidance over (``switch_by_fit``): the adaptation's beliefs become 1
+        on it, its averages since the detection become the winner's, and it is offered anew.
+        Returns its field, this tick's task velocity."""
+        ad = self.adaptation
+        ad._b = [0.0] * len(ad._b)
+        ad._b[j] = 1.0
+        ad._out = list(ad._F[j])
+        self._winner = j
+        self._cos, self._oppose, self._seen = self._cand[j]
+        self.committed = False
+        self._offered = 0.0
+        return ad._out
 
     def _alphas(self, dt: float) -> tuple[float, float]:
         """The averages' smoothing factors for a step ``dt``: the angle's, the opposing force's."""
