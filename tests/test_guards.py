@@ -174,6 +174,98 @@ def test_an_offset_step_between_two_samples_is_absorbed_at_once(step_time, absor
         assert out[600:, 1].mean() < -4.5                    # the step stays in the force
 
 
+def _steps_absorbed(size, jump_ticks, seeds=20):
+    """How many of ``seeds`` noisy sessions absorb a ``size`` N offset step at rest (random
+    direction, the session's 0.5 N of noise per axis)."""
+    n = 0
+    for seed in range(seeds):
+        F = np.random.default_rng(seed).normal(0.0, 0.5, (700, 3))
+        d = np.random.default_rng(100 + seed).normal(size=3)
+        F[400:] += size * d / np.linalg.norm(d)
+        be, out = _run_bias(F, jump_ticks=jump_ticks)
+        n += be.steps
+        if be.steps:   # absorbed in full: the level before the jump is measured from before it
+            assert np.linalg.norm(out[500:].mean(axis=0)) < 0.25, (size, seed)
+    return n
+
+
+def test_a_3_n_offset_step_is_absorbed_by_the_mean_over_3_samples_not_by_one_tick():
+    """The jump test compares means over ``jump_ticks`` samples: 3 (the default) catch a 3 N step
+    at rest in every one of 20 noise seeds, where one tick's change (``jump_ticks=1``, the test the
+    rule was first built with) catches at most a third (module docstring, step 4)."""
+    assert _steps_absorbed(3.0, 3) == 20 and _steps_absorbed(3.5, 3) == 20
+    assert _steps_absorbed(3.0, 1) <= 7 and _steps_absorbed(3.5, 1) <= 12
+    quiet = _noisy(20000, sigma=0.5)             # 160 s of the session's noise alone: no step
+    assert _run_bias(quiet, jump_ticks=3)[0].steps == 0
+    for bad in (0, 1.5, True, "3"):
+        with pytest.raises(ConfigError, match="jump_ticks: expected a whole number"):
+            BiasEstimator(3, DT, jump_ticks=bad)
+
+
+def test_a_jump_seen_late_is_measured_from_the_level_before_it():
+    """The jump test fires up to ``jump_ticks - 1`` ticks after the step; the level before it is the
+    mean of the samples before the newer ``jump_ticks``, so the whole step is absorbed."""
+    F = _noisy(600, sigma=0.1)
+    F[400:] += [3.0, 0.0, 0.0]
+    be = BiasEstimator(3, DT)
+    for k, f in enumerate(F):
+        be.step(f.tolist(), 0.0)
+        if k == 418:
+            err = abs(be.bias[0] - 3.0)
+    assert be.steps == 1 and err < 0.08
+
+
+def _lagged_bursts(seed):
+    """A hesitant hand's force at rest: bursts (period 0.8 s, 60 % on, 10-30 % between) of 3-16 N
+    through a 30-80 ms lag, after a 0.3 s ramp, in a random direction, with 0.5 N of noise."""
+    t = np.arange(1500) * DT
+    rng = np.random.default_rng(200 + seed)
+    hi = rng.uniform(3.0, 16.0)
+    lo = rng.uniform(0.1, 0.3) * hi
+    d = rng.normal(size=3)
+    cmd = np.where(t < 4.0, 0.0, np.where(((t - 4.0) % 0.8) < 0.48, hi, lo)) * np.clip((t - 4.0) / 0.3, 0, 1)
+    a, v, y = -np.expm1(-DT / rng.uniform(0.03, 0.08)), 0.0, np.zeros_like(t)
+    for k, c in enumerate(cmd):
+        v += a * (c - v)
+        y[k] = v
+    return _noisy(len(t), seed=seed) + y[:, None] * d / np.linalg.norm(d)
+
+
+@pytest.mark.parametrize("shape_test", [True, False])
+def test_a_hands_burst_through_its_lag_is_no_offset_step(shape_test):
+    """A burst that rises from a pause through the hand's lag can pass the jump test, the flat
+    level before it and a flat 0.1 s after it in 0.5 N of noise (the 3-sample rule of 2026-12-21
+    took five of them for steps in one held-out session). The shape test (a one-tick step must fit
+    better than any lag of 25 ms or more) absorbs none, here even with the tank's and h's quiet
+    tests left out (h = 0, no energy); without it some are absorbed."""
+    absorbed = sum(_run_bias(_lagged_bursts(seed), shape_test=shape_test)[0].steps for seed in range(60))
+    assert (absorbed == 0) if shape_test else (absorbed >= 1)
+
+
+@pytest.mark.parametrize("flat_before", [True, False])
+def test_a_slow_swing_near_its_peak_is_no_offset_step(monkeypatch, flat_before):
+    """Near its peak a 1-2 Hz swing of 10 N looks flat for 0.1 s, and the noise lifts its 3-sample
+    change over the jump test now and then; the swing was not flat before it, so no window opens.
+    Without that check (and the shape test, which a swing's peak may pass) some seeds absorb part
+    of the swing."""
+    if not flat_before:
+        def open_without_check(self, residual):
+            k = len(self._hist) - self.jump_ticks
+            self._window = [residual]
+            self._base = [sum(f[i] for f in self._hist[:k]) / k - self.bias[i] for i in range(3)]
+            self._jump_hist = [[f[i] - self.bias[i] for i in range(3)] for f in self._hist]
+        monkeypatch.setattr(BiasEstimator, "_open_window", open_without_check)
+    t = np.arange(2000) * DT
+    absorbed = 0
+    for hz in (1.0, 2.0):
+        for seed in range(20):
+            F = _noisy(2000, seed=seed)
+            d = np.random.default_rng(100 + seed).normal(size=3)
+            F[500:] += 10.0 * np.sin(2 * np.pi * hz * (t[500:] - t[500]))[:, None] * d / np.linalg.norm(d)
+            absorbed += _run_bias(F, shape_test=flat_before)[0].steps
+    assert (absorbed == 0) if flat_before else (absorbed >= 1)
+
+
 def test_a_ramp_a_pulse_and_a_vibration_are_no_offset_step():
     t = np.arange(2000) * DT
     cases = {"strong hand": np.clip((t - 4.0) / 0.1, 0.0, 1.0) * 40.0,            # 3.2 N per tick

@@ -126,8 +126,34 @@ def test_spike_filter_fast_tick_equals_spike_filter_step():
             assert _same(filt._accepted, accepted)
 
 
+def test_the_jump_tests_mean_change_has_one_float_for_every_path():
+    """``_change2``: the straight-line 3-D path for 3 samples and the 3-D loop give the float of
+    the general loop (each axis's means added left to right, the squares axis by axis)."""
+    from lfd_ds.interaction.bias import _change2
+
+    def general(hist, m, n):
+        j2 = 0.0
+        for i in range(n):
+            old = new = 0.0
+            for k in range(m):
+                old += hist[k][i]
+                new += hist[m + k][i]
+            d = new / m - old / m
+            j2 += d * d
+        return j2
+
+    rng = np.random.default_rng(11)
+    for _ in range(3000):
+        m = int(rng.integers(1, 6))
+        hist = [tuple(v) for v in rng.normal(0.0, 10.0 ** rng.uniform(-3, 3), size=(2 * m, 3)).tolist()]
+        assert _change2(hist, m, 3) == general(hist, m, 3)
+        wide = [(*h, h[0]) for h in hist]
+        assert _change2(wide, m, 4) == general(wide, m, 4)
+
+
+@pytest.mark.parametrize("jump_ticks", [1, 3, 4])
 @pytest.mark.parametrize("step_time", [0.1, None])
-def test_bias_estimator_3_d_tick_equals_the_n_d_tick(step_time):
+def test_bias_estimator_3_d_tick_equals_the_n_d_tick(step_time, jump_ticks):
     rng = np.random.default_rng(5)
     n = 8000
     force = rng.normal(0.0, 0.5, size=(n, 3)) + [1.0, -2.0, 0.5]
@@ -136,7 +162,7 @@ def test_bias_estimator_3_d_tick_equals_the_n_d_tick(step_time):
     force[6000:] += np.linspace(0.0, 2.0, n - 6000)[:, None]   # drift
     h = np.clip(rng.normal(0.0, 0.03, n), 0.0, 1.0)
     energy = np.abs(rng.normal(0.0, 0.1, n))
-    fast, slow = (BiasEstimator(3, 1e-3, step_time=step_time) for _ in range(2))
+    fast, slow = (BiasEstimator(3, 1e-3, step_time=step_time, jump_ticks=jump_ticks) for _ in range(2))
     for k in range(n):
         f = force[k].tolist()
         a = fast.step(f, float(h[k]), float(energy[k]))

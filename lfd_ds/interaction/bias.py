@@ -24,35 +24,63 @@ The paper's answer is to zero the sensor; :class:`BiasEstimator` does that and k
 4. **Absorbing an offset step** (``step_time``; 0.1 s, None turns it off). A sensor offset that
    appears after the start-up (a cable plugged in, a zero shift of the electronics) jumps
    between two samples; a hand cannot: its force rises over tens to hundreds of milliseconds
-   (the simulated person's bandwidth is 50 ms, its contact ramps over 0.1-0.5 s). So when, while
-   everything is quiet (the tests of step 2), the residual jumps in one tick by more than
-   ``jump_force`` (2.5 N) and ``jump_noise`` (5.5) times the noise of a tick-to-tick change, the
-   estimator watches the next ``step_time``: if the residual stays flat there (the means of the
-   window's two halves agree within four standard errors of the sensor's noise, and no axis
-   varies by more than twice its noise) at a level that differs from the one before the jump by
-   more than ``jump_force``, that difference is added to the estimate at once. A ramp (a hand), a
-   pulse that returns (an impact, a spike the filter let through) or a vibration is not flat and
-   is left alone, and so is a step while the arm's own force ripple is on the sensor (the
-   simulated UR5 shows about 5 N at 8 Hz while it accelerates): it is then taken for a push. The
-   noise is the mean absolute tick-to-tick change per axis
-   (``E|x_k - x_(k-1)| = 2 sigma / sqrt(pi)`` for white noise), measured during the zeroing (the
-   robot holds still, nobody touches the tool; without a zeroing it is taken as 0). With the
-   session's sensor (0.5 N per axis) steps above 3.9 N are absorbed, with 1 N of noise above 7.8 N,
-   with 2 N above 15.6 N; a smaller one is a force below the quiet tests' 3 N (learned at ``rate``)
-   or, between 3 N and the threshold, still taken for a push (a sensitive tank, such as the
-   learned gate's, may detect a step near 3 N before ``rate`` has learned it). The step is fed to
-   the detector for ``step_time`` before it is absorbed, too short to fill the tank. A hand that
-   landed within one tick and then held perfectly still for ``step_time`` would be absorbed too,
-   and after its let-go the estimate's error would push like a force until the quiet test learns
-   it away at ``rate``; no simulated hand does that, a real one slapped onto the tool might.
+   (the simulated person's bandwidth is 50 ms, its contact ramps over 0.1-0.5 s). The rule has
+   four tests, all while everything is quiet (the tests of step 2):
+
+   a. **Jump.** The mean of the last ``jump_ticks`` (3) samples differs from the mean of the
+      ``jump_ticks`` before them by more than ``jump_force`` (2.2 N) and ``jump_noise`` (5.5)
+      times the noise of that difference (the noise of a tick-to-tick change over
+      ``sqrt(jump_ticks)``; 2.25 N with the session's 0.5 N sensor, 4.5 N with 1 N, 9.0 N with 2 N).
+   b. **Flat before.** The ``step_time`` of samples before the newer ``jump_ticks`` agree half
+      with half, per axis within four standard errors of the sensor's noise plus 0.1 N; their mean
+      is the level before the jump (so a jump seen a tick or two late is measured in full, and a
+      low-pass still settling from an earlier push does not stand in for it). A slow swing near
+      its peak, or a burst that rises while the last one still decays, is not flat there.
+   c. **Flat after.** The next ``step_time`` of residuals stays flat (the means of its two halves
+      agree within four standard errors, no axis varies by more than twice its noise) at a level
+      that differs from the one before by more than ``jump_force``.
+   d. **Shape** (``shape_test``). Along the level change, the samples from ``step_time`` before
+      the jump to the end of the window fit a step (flat, one tick of change, flat) better than
+      the best first-order lag of 25 ms to 250 ms with any onset, by four noise variances of the
+      squared residuals. A hand's force rises through its lag over several ticks (a 50 ms lag
+      moves 15 % of the way per 8 ms tick); a sensor's offset moves in one.
+
+   Then the difference is added to the estimate at once. A ramp (a hand), a pulse that returns
+   (an impact, a spike the filter let through) or a vibration is left alone, and so is a step
+   while the arm's own force ripple is on the sensor (the simulated UR5 shows about 5 N at 8 Hz
+   while it accelerates): it is then taken for a push. The noise is the mean absolute
+   tick-to-tick change per axis (``E|x_k - x_(k-1)| = 2 sigma / sqrt(pi)`` for white noise),
+   measured during the zeroing (the robot holds still, nobody touches the tool; without a zeroing
+   it is taken as 0).
+
+   Why these tests (``tests/test_guards.py``, 0.5 N of noise per axis, steps at rest in random
+   directions): one tick's change carries the noise of two samples (0.71 N per axis), so a
+   one-tick jump test at 5.5 noise units (``jump_ticks = 1``, the rule as first built) needs
+   3.9 N and caught a 3 N step in at most a third of 20 noise seeds; means over 3 samples have
+   0.41 N and catch 3 N and 3.5 N in all 20. A lower threshold lets more of a hand's onsets reach
+   the flatness tests, which 0.1 s of 0.5 N noise cannot tell from the tail of a 50 ms lag: a
+   version with tests a and c only (2026-12-21) took the onsets of a hesitant hand's bursts for
+   steps five times in one held-out session and lost its task. Test d separates them by their
+   shape over 0.2 s instead of by one tick's change: 60 seeds of bursts of 3-16 N through lags
+   of 30-80 ms, judged with h and the tank left out of the quiet tests, lost none with it and
+   some without it. A step the rule misses is a force below the quiet tests' 3 N (learned at
+   ``rate``) or, above it, still taken for a push (a sensitive tank, such as the learned gate's,
+   may detect a missed step near 3 N before ``rate`` has learned it). The step is fed to the
+   detector for ``step_time`` and up to ``jump_ticks - 1`` ticks before it is absorbed, too short
+   to fill the tank. Test d costs a few hundred microseconds, only at the end of a window (after
+   a jump while quiet), not every tick. A hand that landed within one tick and then held
+   perfectly still for ``step_time`` would be absorbed too, and after its let-go the estimate's
+   error would push like a force until the quiet test learns it away at ``rate``; no simulated
+   hand does that, a real one slapped onto the tool might.
 5. **Clamp.** ``|b_i| <= max_bias`` per axis (10 N): beyond that the offset is no offset (a
    broken sensor, a tool that should be declared as payload) and the estimate stops there.
 
 What it handles (default parameters): a constant offset of up to 10 N per axis present at the
 start, an offset drifting at up to ``rate`` = 0.5 N/s (the default suite checks 0.1 N/s), and an
-offset step between two samples, while nothing pushes, above the threshold of step 4 (3.9 N with
-the session's noise). A step that is slower than one tick, or that comes while a hand is on the
-tool, is not learned by these tests: it looks like a push, and the detector takes it for one.
+offset step between two samples, while nothing pushes, above the threshold of step 4 (2.25 N with
+the session's noise; 3 N and more in every noise seed of the tests). A step that is slower than a
+tick or two, or that comes while a hand is on the tool, is not learned by these tests: it looks
+like a push, and the detector takes it for one.
 Only a probing gate (step 3), or a re-zeroing at rest, removes it.
 
 **A person leaning on the tool** does not become bias: a lean above the detection threshold is
@@ -72,8 +100,11 @@ rejects like any force below ``sqrt(P_d D)`` when it is small.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
+
+import numpy as np
 
 from lfd_ds.errors import ConfigError
 from lfd_ds.interaction._tank import dot
@@ -81,6 +112,59 @@ from lfd_ds.interaction._tank import dot
 __all__ = ["BiasEstimator", "bias_update"]
 
 _SQRT_PI_2 = math.sqrt(math.pi) / 2.0
+#: Time constants (s) of the lags a jump's shape is compared with (step 4)
+_LAG_TIMES = (0.025, 0.035, 0.05, 0.07, 0.1, 0.15, 0.25)
+#: How much better (noise variances of squared residuals) a step must fit than the best lag
+_MODEL_MARGIN = 4.0
+
+
+def _change2(hist: Sequence[Sequence[float]], m: int, n: int) -> float:
+    """The squared norm of the change of the force's mean between the older and the newer ``m``
+    samples of ``hist`` (``2 m`` samples, oldest first); for ``m = 1`` the tick-to-tick change.
+    Each axis's means add left to right, and the squares add axis by axis, so every path (the
+    3-D one is unrolled for the 1 kHz loop) gives the same float."""
+    if n == 3 and m == 3:   # the default, straight-line: 0.0 + a is a, so the same floats
+        a, b, c, d, e, f = hist
+        d0 = (d[0] + e[0] + f[0]) / 3 - (a[0] + b[0] + c[0]) / 3
+        d1 = (d[1] + e[1] + f[1]) / 3 - (a[1] + b[1] + c[1]) / 3
+        d2 = (d[2] + e[2] + f[2]) / 3 - (a[2] + b[2] + c[2]) / 3
+        return d0 * d0 + d1 * d1 + d2 * d2
+    if n == 3:
+        o0 = o1 = o2 = n0 = n1 = n2 = 0.0
+        for k in range(m):
+            a, b = hist[k], hist[m + k]
+            o0 += a[0]
+            o1 += a[1]
+            o2 += a[2]
+            n0 += b[0]
+            n1 += b[1]
+            n2 += b[2]
+        d0, d1, d2 = n0 / m - o0 / m, n1 / m - o1 / m, n2 / m - o2 / m
+        return d0 * d0 + d1 * d1 + d2 * d2
+    j2 = 0.0
+    for i in range(n):
+        old = new = 0.0
+        for k in range(m):
+            old += hist[k][i]
+            new += hist[m + k][i]
+        d = new / m - old / m
+        j2 += d * d
+    return j2
+
+
+@functools.lru_cache(maxsize=8)
+def _shapes(length: int, dt: float):
+    """The centred shapes of test d of step 4 over ``length`` samples of period ``dt``, with their
+    squared norms: a one-tick step at every onset, and a first-order lag of every time constant of
+    :data:`_LAG_TIMES` at every onset (built once per process: a few milliseconds)."""
+    j = np.arange(length)
+    onsets = np.arange(1, length)
+    step = (j[None, :] >= onsets[:, None]).astype(float)
+    lag = np.array([np.where(j >= p, -np.expm1(-(j - p + 1) * dt / tau), 0.0)
+                    for tau in _LAG_TIMES for p in onsets[:-1]])
+    step -= step.mean(axis=1, keepdims=True)
+    lag -= lag.mean(axis=1, keepdims=True)
+    return (step, np.einsum("ij,ij->i", step, step)), (lag, np.einsum("ij,ij->i", lag, lag))
 
 
 def bias_update(
@@ -160,10 +244,16 @@ class BiasEstimator:
         How long the residual must stay flat after a jump for the jump to be absorbed as an offset
         step (s; step 4 of the module docstring); None: steps are not absorbed.
     jump_force : float
-        Least jump in one tick, and least absorbed step (N, norm).
+        Least jump, and least absorbed step (N, norm).
     jump_noise : float
-        Least jump in one tick (norm) in multiples of the tick-to-tick change's noise
-        (:attr:`noise`, the RMS over the axes of its standard deviation).
+        Least jump (norm) in multiples of its noise: the tick-to-tick change's noise
+        (:attr:`noise`, the RMS over the axes of its standard deviation) over ``sqrt(jump_ticks)``.
+    jump_ticks : int
+        A jump is the change of the force's mean between the older and the newer ``jump_ticks``
+        samples (3; 1: the tick-to-tick change).
+    shape_test : bool
+        Absorb a jump only if its samples fit a one-tick step better than a hand's lag (test d of
+        step 4; False: tests a-c alone).
 
     Attributes
     ----------
@@ -187,8 +277,10 @@ class BiasEstimator:
         filter_time: float = 0.2,
         absorb_rate: float = 5.0,
         step_time: float | None = 0.1,
-        jump_force: float = 2.5,
+        jump_force: float = 2.2,
         jump_noise: float = 5.5,
+        jump_ticks: int = 3,
+        shape_test: bool = True,
     ):
         for name, v in (
             ("absorb_rate", absorb_rate),
@@ -208,6 +300,10 @@ class BiasEstimator:
             raise ConfigError(f"BiasEstimator.startup_time: expected a time >= 0 (s), found {startup_time!r}")
         if not 0.0 < h_quiet <= 1.0:
             raise ConfigError(f"BiasEstimator.h_quiet: expected a level in (0, 1], found {h_quiet!r}")
+        if isinstance(jump_ticks, bool) or not isinstance(jump_ticks, int) or jump_ticks < 1:
+            raise ConfigError(
+                f"BiasEstimator.jump_ticks: expected a whole number of ticks >= 1, found {jump_ticks!r}"
+            )
         self.dim = int(dim)
         self.dt = float(dt)
         self.startup_ticks = int(round(startup_time / dt))
@@ -220,7 +316,15 @@ class BiasEstimator:
         self.step_ticks = None if step_time is None else max(2, int(round(step_time / dt)))
         self.jump_force = float(jump_force)
         self.jump_noise = float(jump_noise)
+        self.jump_ticks = int(jump_ticks)
+        if not isinstance(shape_test, bool):
+            raise ConfigError(f"BiasEstimator.shape_test: expected True or False, found {shape_test!r}")
+        self.shape_test = shape_test
+        # the jump test's 2 jump_ticks samples, and step_time of them before the newer jump_ticks
+        self._hist_len = self.jump_ticks + max(self.step_ticks or 0, self.jump_ticks)
         self._alpha = -math.expm1(-dt / filter_time)
+        if self.step_ticks is not None and self.shape_test:   # built here, not inside the control loop
+            _shapes(self._hist_len + self.step_ticks - 1, self.dt)
         self.reset()
 
     def reset(self) -> None:
@@ -228,7 +332,8 @@ class BiasEstimator:
         self._lp = [0.0] * self.dim
         self._sum = [0.0] * self.dim
         self._k = 0
-        self._prev: list[float] | None = None   # the last sample (for tick-to-tick changes)
+        self._prev: list[float] | None = None   # the zeroing's last sample (for tick-to-tick changes)
+        self._hist: list[Sequence[float]] = []  # the last 2 jump_ticks samples (for the jump test)
         self._dabs = [0.0] * self.dim           # the zeroing's mean absolute tick-to-tick change (N)
         self._jump2 = self.jump_force ** 2      # the squared jump threshold (set by the zeroing)
         self._window: list[list[float]] | None = None   # residuals after a jump, while it is judged
@@ -272,7 +377,7 @@ class BiasEstimator:
         if self._k < self.startup_ticks:
             self._zero(force)
             return [0.0] * self.dim  # nothing to detect while zeroing
-        if len(force) == 3 and self._window is None and self._prev is not None and not absorb:
+        if len(force) == 3 and self._window is None and not absorb:
             return self._step3(force, h, energy)
         return self._step_n(force, h, energy, absorb)
 
@@ -282,23 +387,15 @@ class BiasEstimator:
         bias, lp = self.bias, self._lp
         n = len(bias)
         if self.step_ticks is not None:
-            prev = self._prev
-            if prev is None:
-                self._prev = list(force)
-            elif self._window is not None:
+            full = self._push(force)
+            if self._window is not None:
                 self._judge_step(force)
-                prev[:] = force
-            else:
-                j2 = 0.0
-                for i in range(n):
-                    d = force[i] - prev[i]
-                    j2 += d * d
-                    prev[i] = force[i]
+            elif full:
                 # dot adds left to right, as _step3 does (sum() adds floats more exactly from 3.12)
-                if j2 > self._jump2 and (h < self.h_quiet and energy < self.energy_quiet
-                                         and dot(lp, lp) < self.quiet * self.quiet):
-                    self._window = [[force[i] - bias[i] for i in range(n)]]   # judge the next step_time
-                    self._base = list(lp)
+                q2 = self.quiet * self.quiet
+                if h < self.h_quiet and energy < self.energy_quiet and dot(lp, lp) < q2 and (
+                        _change2(self._hist[-2 * self.jump_ticks:], self.jump_ticks, n) > self._jump2):
+                    self._open_window([force[i] - bias[i] for i in range(n)])
         s2 = 0.0
         for i in range(n):
             li = lp[i] + a * (force[i] - bias[i] - lp[i])
@@ -326,13 +423,14 @@ class BiasEstimator:
         quiet = h < self.h_quiet and energy < self.energy_quiet
         q2 = self.quiet * self.quiet
         if self.step_ticks is not None:
-            prev = self._prev
-            d0, d1, d2 = f0 - prev[0], f1 - prev[1], f2 - prev[2]
-            prev[0], prev[1], prev[2] = f0, f1, f2
-            if d0 * d0 + d1 * d1 + d2 * d2 > self._jump2 and quiet and (
-                    lp[0] * lp[0] + lp[1] * lp[1] + lp[2] * lp[2] < q2):
-                self._window = [[f0 - b0, f1 - b1, f2 - b2]]   # judge the next step_time
-                self._base = list(lp)
+            hist = self._hist
+            hist.append((f0, f1, f2))      # _push, inlined
+            if len(hist) > self._hist_len:
+                del hist[0]
+            if quiet and len(hist) == self._hist_len and (
+                    lp[0] * lp[0] + lp[1] * lp[1] + lp[2] * lp[2] < q2
+                    and _change2(hist[-2 * self.jump_ticks:], self.jump_ticks, 3) > self._jump2):
+                self._open_window([f0 - b0, f1 - b1, f2 - b2])
         a = self._alpha
         l0 = lp[0] + a * (f0 - b0 - lp[0])
         l1 = lp[1] + a * (f1 - b1 - lp[1])
@@ -348,6 +446,63 @@ class BiasEstimator:
             bias[2] = m if b2 > m else (-m if b2 < -m else b2)
         return [f0 - bias[0], f1 - bias[1], f2 - bias[2]]
 
+    def _push(self, force: Sequence[float]) -> bool:
+        """Keep ``force`` in the jump test's history; whether it holds its 2 ``jump_ticks`` samples."""
+        hist = self._hist
+        hist.append(tuple(force))
+        if len(hist) > self._hist_len:
+            del hist[0]
+        return len(hist) == self._hist_len
+
+    def _open_window(self, residual: list[float]) -> None:
+        """A jump was seen: judge the next ``step_time`` (:meth:`_judge_step`) if the force was flat
+        before it. The samples of the history before the newer ``jump_ticks`` (``step_time`` of them)
+        must agree half with half, per axis within three standard errors of the sensor's noise plus
+        0.1 N; their mean is the level before the jump. A hand's burst that rises from a pause, or a
+        slow swing, is not flat there."""
+        m, bias, hist = self.jump_ticks, self.bias, self._hist
+        n = len(residual)
+        k = len(hist) - m
+        half = k // 2
+        base = []
+        for i in range(n):
+            first = second = 0.0
+            for j in range(half):
+                first += hist[j][i]
+            for j in range(half, k):
+                second += hist[j][i]
+            se = _SQRT_PI_2 * self._dabs[i] * math.sqrt(1.0 / half + 1.0 / (k - half))
+            if not abs(second / (k - half) - first / half) <= 4.0 * se + 0.1:
+                return
+            base.append((first + second) / k - bias[i])
+        self._window = [residual]
+        self._base = base
+        self._jump_hist = [[f[i] - bias[i] for i in range(n)] for f in hist]
+
+    def _is_step(self, level: list[float], spread2: float, sigma: list[float],
+                 win: list[list[float]]) -> bool:
+        """The shape test of step 4, along the level change: the samples from ``step_time`` before
+        the jump to the end of its window fit a step (flat, one tick of change, flat) better, by
+        ``_MODEL_MARGIN`` noise variances of the squared residuals, than the best first-order lag
+        (time constants :data:`_LAG_TIMES`, from 25 ms, half the simulated hand's; any onset): a
+        hand's force rises through its lag over several ticks, a sensor's offset in one."""
+        n, base = len(level), self._base
+        norm = math.sqrt(spread2)
+        u = [(level[i] - base[i]) / norm for i in range(n)]
+        y = np.array([sum(r[i] * u[i] for i in range(n)) for r in self._jump_hist + win[1:]])
+        steps, lags = _shapes(len(y), self.dt)
+        k = len(self._jump_hist) - self.jump_ticks      # samples before the newer jump_ticks
+        yc = y - y.mean()
+        syy = float(yc @ yc)
+        step_gc, step_n2 = steps
+        ps = step_gc[k - 1:k - 1 + self.jump_ticks] @ yc   # the jump in the newer samples
+        sse_step = syy - float(np.max(ps * ps / step_n2[k - 1:k - 1 + self.jump_ticks]))
+        lag_gc, lag_n2 = lags
+        pl = lag_gc @ yc
+        sse_lag = syy - float(np.max(pl * pl / lag_n2))
+        s2 = sum(x * x for x in sigma) / n              # the noise variance of one sample along u
+        return sse_lag - sse_step >= _MODEL_MARGIN * s2
+
     def _zero(self, force: Sequence[float]) -> None:
         """One sample of the start-up zeroing: the offset's mean and the noise's tick-to-tick change."""
         self._k += 1
@@ -357,10 +512,11 @@ class BiasEstimator:
             if prev is not None:
                 self._dabs[i] += (abs(f - prev[i]) - self._dabs[i]) / (self._k - 1)
         self._prev = list(force)
+        self._push(self._prev)
         if self._k == self.startup_ticks:
             m = self.max_bias
             self.bias = [max(-m, min(m, s / self._k)) for s in self._sum]
-            self._jump2 = max(self.jump_force, self.jump_noise * self.noise) ** 2
+            self._jump2 = max(self.jump_force, self.jump_noise * self.noise / math.sqrt(self.jump_ticks)) ** 2
 
     def _judge_step(self, force: Sequence[float]) -> None:
         """Step 4 of the module docstring: collect the window after a jump; once full, absorb the
@@ -386,6 +542,8 @@ class BiasEstimator:
             level.append(mean)
             spread2 += (mean - self._base[i]) ** 2
         if not spread2 >= self.jump_force * self.jump_force:
+            return
+        if self.shape_test and not self._is_step(level, spread2, sigma, win):
             return
         m = self.max_bias
         for i in range(n):
