@@ -189,12 +189,13 @@ def _steps_absorbed(size, jump_ticks, seeds=20):
     return n
 
 
-def test_a_3_n_offset_step_is_absorbed_by_the_mean_over_3_samples_not_by_one_tick():
-    """The jump test compares means over ``jump_ticks`` samples: 3 (the default) catch a 3 N step
-    at rest in every one of 20 noise seeds, where one tick's change (``jump_ticks=1``, the test the
-    rule was first built with) catches at most a third (module docstring, step 4)."""
+def test_a_3_n_offset_step_is_absorbed_by_the_mean_over_3_samples_not_by_one_sample():
+    """The jump test compares the mean of the newest ``jump_ticks`` samples with the low-passed
+    residual: 3 (the default) catch a 3 N step at rest in every one of 20 noise seeds, one sample
+    (``jump_ticks=1``: its noise is the sensor's, so the threshold is 3.2 N) in fewer (module
+    docstring, step 4; the rule's first one-tick test, 3.9 N, caught at most a third)."""
     assert _steps_absorbed(3.0, 3) == 20 and _steps_absorbed(3.5, 3) == 20
-    assert _steps_absorbed(3.0, 1) <= 7 and _steps_absorbed(3.5, 1) <= 12
+    assert _steps_absorbed(3.0, 1) <= 17
     quiet = _noisy(20000, sigma=0.5)             # 160 s of the session's noise alone: no step
     assert _run_bias(quiet, jump_ticks=3)[0].steps == 0
     for bad in (0, 1.5, True, "3"):
@@ -240,6 +241,33 @@ def test_a_hands_burst_through_its_lag_is_no_offset_step(shape_test):
     tests left out (h = 0, no energy); without it some are absorbed."""
     absorbed = sum(_run_bias(_lagged_bursts(seed), shape_test=shape_test)[0].steps for seed in range(60))
     assert (absorbed == 0) if shape_test else (absorbed >= 1)
+
+
+@pytest.mark.parametrize("rest_check", [True, False])
+def test_the_fall_of_a_weak_hands_burst_is_no_offset_step(monkeypatch, rest_check):
+    """A weak hesitant hand (bursts of 3.6-3.9 N, down to 0.4-0.5 N between, through its 50 ms lag)
+    whose burst falls while the quiet tests hold: the jump, both flat levels and the shape test can
+    pass, but the level before the fall is no rest, so it is no offset step. Without that check the
+    fall is absorbed, and after the let-go the estimate's error would push like a force."""
+    if not rest_check:
+        monkeypatch.setattr(BiasEstimator, "_at_rest", lambda self, base: True)
+    t = np.arange(1500) * DT
+    absorbed = 0
+    for seed in (380, 469):
+        rng = np.random.default_rng(200 + seed)
+        hi = rng.uniform(3, 16)
+        lo = rng.uniform(0.1, 0.3) * hi
+        d = rng.normal(size=3)
+        a = -np.expm1(-DT / rng.uniform(0.045, 0.055))
+        bursts = np.where(((t - 4.0) % 0.8) < 0.48, hi, lo)
+        cmd = np.where(t < 4.0, 0.0, bursts) * np.clip((t - 4.0) / 0.3, 0, 1)
+        v, y = 0.0, np.zeros_like(t)
+        for k, c in enumerate(cmd):
+            v += a * (c - v)
+            y[k] = v
+        F = np.random.default_rng(seed).normal(0, 0.5, (len(t), 3)) + y[:, None] * d / np.linalg.norm(d)
+        absorbed += _run_bias(F)[0].steps
+    assert (absorbed == 0) if rest_check else (absorbed >= 1)
 
 
 @pytest.mark.parametrize("flat_before", [True, False])

@@ -10,7 +10,6 @@ from lfd_ds.experiments.controllers import controller_config
 from lfd_ds.experiments.report.text import session_lines
 from lfd_ds.experiments.scenarios import load_scenario
 from lfd_ds.experiments.session import run_session
-from lfd_ds.interaction.bias import BiasEstimator
 
 pytestmark = pytest.mark.sim
 
@@ -44,19 +43,15 @@ def test_bias_estimate_absorbs_an_offset_step_that_appears_later(task_models):
     assert off.false_detections >= 1 and off.max_deviation_m > 0.05
 
 
-def test_a_3_n_offset_step_does_not_become_motion_under_the_learned_gate(task_models, monkeypatch):
+def test_a_3_n_offset_step_does_not_become_motion_under_the_learned_gate(task_models):
     # the learned gate's sensitive tank detects a 3 N step at rest before the quiet test (0.5 N/s)
-    # learns it; the step rule's jump test over 3 samples, with its flat level before the jump and
-    # its shape test, absorbs it first (bias.py, step 4). With the one-tick jump test the rule was
-    # built with (3.9 N with this sensor) the robot follows the step (tuning seed 0).
+    # learns it; the step rule (bias.py, step 4) absorbs it first. Without the rule the robot
+    # follows the step (tuning seed 0), as it did with the rule's one-tick jump test of 3.9 N.
     sc = load_scenario("scenarios/suites/default/sensor-step-3Npx.toml").replace(duration=7.0, guidance=())
     learned = controller_config("proposed-learned")
     on = _run(task_models, sc, learned).metrics
     assert on.false_detections == 0 and on.max_deviation_m <= 0.005, on.failed_targets
-    one_tick = BiasEstimator.__init__
-    monkeypatch.setattr(BiasEstimator, "__init__", lambda self, *a, **k: one_tick(
-        self, *a, **{**k, "jump_ticks": 1, "jump_force": 2.5, "shape_test": False}))
-    off = _run(task_models, sc, learned).metrics
+    off = _run(task_models, sc, learned.replace(bias_steps=False)).metrics
     assert off.false_detections >= 1 and off.max_deviation_m > 0.05
 
 

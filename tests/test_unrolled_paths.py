@@ -126,29 +126,31 @@ def test_spike_filter_fast_tick_equals_spike_filter_step():
             assert _same(filt._accepted, accepted)
 
 
-def test_the_jump_tests_mean_change_has_one_float_for_every_path():
-    """``_change2``: the straight-line 3-D path for 3 samples and the 3-D loop give the float of
-    the general loop (each axis's means added left to right, the squares axis by axis)."""
-    from lfd_ds.interaction.bias import _change2
+def test_the_jump_tests_change_has_one_float_for_every_path():
+    """``_lead2``: the straight-line 3-D path for 3 samples gives the float of the general loop
+    (each axis's mean added left to right, the squares axis by axis)."""
+    from lfd_ds.interaction.bias import _lead2
 
-    def general(hist, m, n):
+    def general(hist, m, n, bias, lp):
         j2 = 0.0
         for i in range(n):
-            old = new = 0.0
+            new = 0.0
             for k in range(m):
-                old += hist[k][i]
-                new += hist[m + k][i]
-            d = new / m - old / m
+                new += hist[len(hist) - m + k][i]
+            d = new / m - bias[i] - lp[i]
             j2 += d * d
         return j2
 
     rng = np.random.default_rng(11)
     for _ in range(3000):
         m = int(rng.integers(1, 6))
-        hist = [tuple(v) for v in rng.normal(0.0, 10.0 ** rng.uniform(-3, 3), size=(2 * m, 3)).tolist()]
-        assert _change2(hist, m, 3) == general(hist, m, 3)
+        scale = 10.0 ** rng.uniform(-3, 3)
+        hist = [tuple(v) for v in rng.normal(0.0, scale, size=(m + int(rng.integers(0, 12)), 3)).tolist()]
+        bias, lp = rng.normal(0.0, scale, 3).tolist(), rng.normal(0.0, scale, 3).tolist()
+        assert _lead2(hist, m, 3, bias, lp) == general(hist, m, 3, bias, lp)
         wide = [(*h, h[0]) for h in hist]
-        assert _change2(wide, m, 4) == general(wide, m, 4)
+        b4, l4 = bias + bias[:1], lp + lp[:1]
+        assert _lead2(wide, m, 4, b4, l4) == general(wide, m, 4, b4, l4)
 
 
 @pytest.mark.parametrize("jump_ticks", [1, 3, 4])

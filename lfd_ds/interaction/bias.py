@@ -27,23 +27,24 @@ The paper's answer is to zero the sensor; :class:`BiasEstimator` does that and k
    (the simulated person's bandwidth is 50 ms, its contact ramps over 0.1-0.5 s). The rule has
    four tests, all while everything is quiet (the tests of step 2):
 
-   a. **Jump.** The mean of the last ``jump_ticks`` (3) samples differs from the mean of the
-      ``jump_ticks`` before them by more than ``jump_force`` (2.2 N) and ``jump_noise`` (5.5)
-      times the noise of that difference (the noise of a tick-to-tick change over
-      ``sqrt(jump_ticks)``; 2.25 N with the session's 0.5 N sensor, 4.5 N with 1 N, 9.0 N with 2 N).
-   b. **Flat before.** The ``step_time`` of samples before the newer ``jump_ticks`` agree half
-      with half, per axis within four standard errors of the sensor's noise plus 0.1 N; their mean
-      is the level before the jump (so a jump seen a tick or two late is measured in full, and a
-      low-pass still settling from an earlier push does not stand in for it). A slow swing near
-      its peak, or a burst that rises while the last one still decays, is not flat there.
+   a. **Jump.** The mean of the newest ``jump_ticks`` (3) samples differs from the low-passed
+      residual by more than ``jump_force`` (1.8 N) and ``jump_noise`` (4.5) times the noise of a
+      3-sample mean (the noise of a tick-to-tick change over ``sqrt(jump_ticks)``: 1.84 N with the
+      session's 0.5 N sensor, 3.7 N with 1 N, 7.3 N with 2 N). The low-pass takes the new level
+      in slowly (0.2 s), so the test has several ticks to see a jump.
+   b. **Flat and at rest before.** The ``step_time`` of samples before the newer ``jump_ticks``
+      agree half with half, per axis within four standard errors of the sensor's noise plus
+      0.1 N, and their mean (the level before the jump, so a jump seen a few ticks late is measured
+      in full) is within half ``jump_force`` of zero: an offset appears on a zeroed sensor. A slow
+      swing near its peak is not flat there; a hand's burst falls to, or rises from, a weaker push.
    c. **Flat after.** The next ``step_time`` of residuals stays flat (the means of its two halves
       agree within four standard errors, no axis varies by more than twice its noise) at a level
       that differs from the one before by more than ``jump_force``.
    d. **Shape** (``shape_test``). Along the level change, the samples from ``step_time`` before
       the jump to the end of the window fit a step (flat, one tick of change, flat) better than
-      the best first-order lag of 25 ms to 250 ms with any onset, by four noise variances of the
-      squared residuals. A hand's force rises through its lag over several ticks (a 50 ms lag
-      moves 15 % of the way per 8 ms tick); a sensor's offset moves in one.
+      the best first-order lag of 35 ms to 250 ms with any onset, by four noise variances of the
+      squared residuals. A hand's force rises through its lag over several ticks (the simulated
+      hand's 50 ms lag moves 15 % of the way per 8 ms tick); a sensor's offset moves in one.
 
    Then the difference is added to the estimate at once. A ramp (a hand), a pulse that returns
    (an impact, a spike the filter let through) or a vibration is left alone, and so is a step
@@ -53,32 +54,35 @@ The paper's answer is to zero the sensor; :class:`BiasEstimator` does that and k
    measured during the zeroing (the robot holds still, nobody touches the tool; without a zeroing
    it is taken as 0).
 
-   Why these tests (``tests/test_guards.py``, 0.5 N of noise per axis, steps at rest in random
-   directions): one tick's change carries the noise of two samples (0.71 N per axis), so a
-   one-tick jump test at 5.5 noise units (``jump_ticks = 1``, the rule as first built) needs
-   3.9 N and caught a 3 N step in at most a third of 20 noise seeds; means over 3 samples have
-   0.41 N and catch 3 N and 3.5 N in all 20. A lower threshold lets more of a hand's onsets reach
-   the flatness tests, which 0.1 s of 0.5 N noise cannot tell from the tail of a 50 ms lag: a
-   version with tests a and c only (2026-12-21) took the onsets of a hesitant hand's bursts for
-   steps five times in one held-out session and lost its task. Test d separates them by their
-   shape over 0.2 s instead of by one tick's change: 60 seeds of bursts of 3-16 N through lags
-   of 30-80 ms, judged with h and the tank left out of the quiet tests, lost none with it and
-   some without it. A step the rule misses is a force below the quiet tests' 3 N (learned at
-   ``rate``) or, above it, still taken for a push (a sensitive tank, such as the learned gate's,
-   may detect a missed step near 3 N before ``rate`` has learned it). The step is fed to the
-   detector for ``step_time`` and up to ``jump_ticks - 1`` ticks before it is absorbed, too short
-   to fill the tank. Test d costs a few hundred microseconds, only at the end of a window (after
-   a jump while quiet), not every tick. A hand that landed within one tick and then held
-   perfectly still for ``step_time`` would be absorbed too, and after its let-go the estimate's
-   error would push like a force until the quiet test learns it away at ``rate``; no simulated
-   hand does that, a real one slapped onto the tool might.
+   Why these tests (``tests/test_guards.py``; open loop, 0.5 N of noise per axis, steps at rest
+   in random directions): one tick's change carries the noise of two samples (0.71 N per axis),
+   so the rule's first jump test, one tick at 5.5 noise units, needed 3.9 N and caught a 3 N step
+   in at most a third of the noise seeds. This one catches 3 N in 294, 3.25 N in 297 and 2.5 N in
+   273 of 300 (the misses are the shape test's: the noise of the few samples around the jump
+   can make a lag starting a tick early fit about as well). A lower threshold lets more of a
+   hand's onsets reach the flatness tests, which 0.1 s of 0.5 N noise cannot tell from the tail
+   of a 50 ms lag: a version with tests a and c only (2026-12-21) took the onsets of a hesitant
+   hand's bursts for steps five times in one held-out session and lost its task. Tests b and d
+   separate them by their shape over 0.2 s and by where they start: 500 seeds of bursts of
+   3-16 N through the simulated hand's lag (45-55 ms), judged with h and the tank left out of
+   the quiet tests, lost none; with lags of 30-80 ms, two onsets of a weak hand (bursts under
+   4 N from about 0.4 N) whose lag was near 30 ms passed as steps. A step the rule misses is a
+   force below the quiet tests' 3 N (learned at ``rate``) or, above it, still taken for a push
+   (a sensitive tank, such as the learned gate's, may detect a missed step near 3 N before
+   ``rate`` has learned it). The step is fed to the detector for ``step_time`` and a few ticks
+   before it is absorbed, too short to fill the tank. Test d costs about 0.1 ms, only at the
+   end of a window (after a jump while quiet), not every tick; its shapes are built when the
+   estimator is made. A hand that landed within one tick and then held perfectly still for
+   ``step_time`` would be absorbed too, and after its let-go the estimate's error would push
+   like a force until the quiet test learns it away at ``rate``; no simulated hand does that, a
+   real one slapped onto the tool might.
 5. **Clamp.** ``|b_i| <= max_bias`` per axis (10 N): beyond that the offset is no offset (a
    broken sensor, a tool that should be declared as payload) and the estimate stops there.
 
 What it handles (default parameters): a constant offset of up to 10 N per axis present at the
 start, an offset drifting at up to ``rate`` = 0.5 N/s (the default suite checks 0.1 N/s), and an
-offset step between two samples, while nothing pushes, above the threshold of step 4 (2.25 N with
-the session's noise; 3 N and more in every noise seed of the tests). A step that is slower than a
+offset step between two samples, while nothing pushes, above the threshold of step 4 (1.84 N with
+the session's noise; a 3 N step in 98 % of noise seeds). A step that is slower than a
 tick or two, or that comes while a hand is on the tool, is not learned by these tests: it looks
 like a push, and the detector takes it for one.
 Only a probing gate (step 3), or a re-zeroing at rest, removes it.
@@ -113,41 +117,33 @@ __all__ = ["BiasEstimator", "bias_update"]
 
 _SQRT_PI_2 = math.sqrt(math.pi) / 2.0
 #: Time constants (s) of the lags a jump's shape is compared with (step 4)
-_LAG_TIMES = (0.025, 0.035, 0.05, 0.07, 0.1, 0.15, 0.25)
+_LAG_TIMES = (0.035, 0.05, 0.07, 0.1, 0.15, 0.25)
+#: How many ticks the jump test of step 4a may fire after the jump (its change shrinks as the
+#: low-pass takes the new level in)
+_LATE = 3
 #: How much better (noise variances of squared residuals) a step must fit than the best lag
 _MODEL_MARGIN = 4.0
 
 
-def _change2(hist: Sequence[Sequence[float]], m: int, n: int) -> float:
-    """The squared norm of the change of the force's mean between the older and the newer ``m``
-    samples of ``hist`` (``2 m`` samples, oldest first); for ``m = 1`` the tick-to-tick change.
-    Each axis's means add left to right, and the squares add axis by axis, so every path (the
-    3-D one is unrolled for the 1 kHz loop) gives the same float."""
+def _lead2(hist: Sequence[Sequence[float]], m: int, n: int, bias: Sequence[float],
+           lp: Sequence[float]) -> float:
+    """The squared norm of the jump test's change (step 4a): the mean of the newest ``m`` samples of
+    ``hist`` less the estimate ``bias``, against the low-passed residual ``lp`` (which has not
+    taken this tick's sample yet). Each axis's mean adds left to right, and the squares add axis
+    by axis, so every path (the 3-D one is unrolled for the 1 kHz loop) gives the same float."""
     if n == 3 and m == 3:   # the default, straight-line: 0.0 + a is a, so the same floats
-        a, b, c, d, e, f = hist
-        d0 = (d[0] + e[0] + f[0]) / 3 - (a[0] + b[0] + c[0]) / 3
-        d1 = (d[1] + e[1] + f[1]) / 3 - (a[1] + b[1] + c[1]) / 3
-        d2 = (d[2] + e[2] + f[2]) / 3 - (a[2] + b[2] + c[2]) / 3
-        return d0 * d0 + d1 * d1 + d2 * d2
-    if n == 3:
-        o0 = o1 = o2 = n0 = n1 = n2 = 0.0
-        for k in range(m):
-            a, b = hist[k], hist[m + k]
-            o0 += a[0]
-            o1 += a[1]
-            o2 += a[2]
-            n0 += b[0]
-            n1 += b[1]
-            n2 += b[2]
-        d0, d1, d2 = n0 / m - o0 / m, n1 / m - o1 / m, n2 / m - o2 / m
+        a, b, c = hist[-3], hist[-2], hist[-1]
+        d0 = (a[0] + b[0] + c[0]) / 3 - bias[0] - lp[0]
+        d1 = (a[1] + b[1] + c[1]) / 3 - bias[1] - lp[1]
+        d2 = (a[2] + b[2] + c[2]) / 3 - bias[2] - lp[2]
         return d0 * d0 + d1 * d1 + d2 * d2
     j2 = 0.0
+    k0 = len(hist) - m
     for i in range(n):
-        old = new = 0.0
+        new = 0.0
         for k in range(m):
-            old += hist[k][i]
-            new += hist[m + k][i]
-        d = new / m - old / m
+            new += hist[k0 + k][i]
+        d = new / m - bias[i] - lp[i]
         j2 += d * d
     return j2
 
@@ -244,13 +240,14 @@ class BiasEstimator:
         How long the residual must stay flat after a jump for the jump to be absorbed as an offset
         step (s; step 4 of the module docstring); None: steps are not absorbed.
     jump_force : float
-        Least jump, and least absorbed step (N, norm).
+        Least jump, and least absorbed step (N, norm); the level before a jump must be within half
+        of it from zero.
     jump_noise : float
         Least jump (norm) in multiples of its noise: the tick-to-tick change's noise
         (:attr:`noise`, the RMS over the axes of its standard deviation) over ``sqrt(jump_ticks)``.
     jump_ticks : int
-        A jump is the change of the force's mean between the older and the newer ``jump_ticks``
-        samples (3; 1: the tick-to-tick change).
+        A jump is the mean of the newest ``jump_ticks`` samples against the low-passed residual
+        (3; 1: the newest sample).
     shape_test : bool
         Absorb a jump only if its samples fit a one-tick step better than a hand's lag (test d of
         step 4; False: tests a-c alone).
@@ -277,8 +274,8 @@ class BiasEstimator:
         filter_time: float = 0.2,
         absorb_rate: float = 5.0,
         step_time: float | None = 0.1,
-        jump_force: float = 2.2,
-        jump_noise: float = 5.5,
+        jump_force: float = 1.8,
+        jump_noise: float = 4.5,
         jump_ticks: int = 3,
         shape_test: bool = True,
     ):
@@ -394,7 +391,7 @@ class BiasEstimator:
                 # dot adds left to right, as _step3 does (sum() adds floats more exactly from 3.12)
                 q2 = self.quiet * self.quiet
                 if h < self.h_quiet and energy < self.energy_quiet and dot(lp, lp) < q2 and (
-                        _change2(self._hist[-2 * self.jump_ticks:], self.jump_ticks, n) > self._jump2):
+                        _lead2(self._hist, self.jump_ticks, n, bias, lp) > self._jump2):
                     self._open_window([force[i] - bias[i] for i in range(n)])
         s2 = 0.0
         for i in range(n):
@@ -429,7 +426,7 @@ class BiasEstimator:
                 del hist[0]
             if quiet and len(hist) == self._hist_len and (
                     lp[0] * lp[0] + lp[1] * lp[1] + lp[2] * lp[2] < q2
-                    and _change2(hist[-2 * self.jump_ticks:], self.jump_ticks, 3) > self._jump2):
+                    and _lead2(hist, self.jump_ticks, 3, bias, lp) > self._jump2):
                 self._open_window([f0 - b0, f1 - b1, f2 - b2])
         a = self._alpha
         l0 = lp[0] + a * (f0 - b0 - lp[0])
@@ -475,9 +472,16 @@ class BiasEstimator:
             if not abs(second / (k - half) - first / half) <= 4.0 * se + 0.1:
                 return
             base.append((first + second) / k - bias[i])
+        if not self._at_rest(base):
+            return
         self._window = [residual]
         self._base = base
         self._jump_hist = [[f[i] - bias[i] for i in range(n)] for f in hist]
+
+    def _at_rest(self, base: list[float]) -> bool:
+        """Whether the level before a jump is near zero (within half ``jump_force``): an offset that
+        appears does so on a zeroed sensor; a hand's burst falls to, or rises from, a weaker push."""
+        return dot(base, base) <= 0.25 * self.jump_force * self.jump_force
 
     def _is_step(self, level: list[float], spread2: float, sigma: list[float],
                  win: list[list[float]]) -> bool:
@@ -495,8 +499,10 @@ class BiasEstimator:
         yc = y - y.mean()
         syy = float(yc @ yc)
         step_gc, step_n2 = steps
-        ps = step_gc[k - 1:k - 1 + self.jump_ticks] @ yc   # the jump in the newer samples
-        sse_step = syy - float(np.max(ps * ps / step_n2[k - 1:k - 1 + self.jump_ticks]))
+        # the jump among the newer samples, or up to _LATE ticks before them (the test of 4a fired late)
+        lo, hi = max(0, k - 1 - _LATE), k - 1 + self.jump_ticks
+        ps = step_gc[lo:hi] @ yc
+        sse_step = syy - float(np.max(ps * ps / step_n2[lo:hi]))
         lag_gc, lag_n2 = lags
         pl = lag_gc @ yc
         sse_lag = syy - float(np.max(pl * pl / lag_n2))
