@@ -1,8 +1,9 @@
 """``lfd-ds bench tick``: time of one guidance-detector step and one full controller step.
 
 Each call is timed on its own with ``time.perf_counter_ns`` over a closed loop (3-D point robot
-at 1 kHz, analytic linear DS, F/T samples with noise and a push), after a warm-up; the report
-gives the median, the 99th percentile and the mean in microseconds, and the timer's own cost.
+at 1 kHz, analytic linear DS, F/T samples with noise and a push that ramps over 0.2 s), after a
+warm-up; the report gives the median, the 99th percentile and the mean in microseconds, and the
+timer's own cost.
 The target for the full controller step is a median of at most 20 us (a 1 kHz loop has 1000 us,
 the UR5's 125 Hz loop 8000 us). Timings depend on the machine and its load.
 """
@@ -139,7 +140,11 @@ def measure(steps: int = 20000, warmup: int = 2000, dim: int = 3, seed: int = 0)
     rng = np.random.default_rng(seed)
     n = steps + warmup
     F = rng.normal(0.0, 2.0, size=(n, dim))
-    F[n // 3: 2 * n // 3] += 10.0 / np.sqrt(dim)  # a push in the middle third
+    # a push in the middle third that rises and falls over 0.2 s, as a hand's does: a push that
+    # jumped in one tick would be absorbed by the bias estimate as an offset step (bias.py, step 4)
+    k = np.arange(n)
+    ramp = np.clip(np.minimum(k - n // 3, 2 * n // 3 - k) / 200.0, 0.0, 1.0)
+    F += (10.0 / np.sqrt(dim)) * ramp[:, None]
     clock = time.perf_counter_ns
     overhead = []
     for _ in range(5000):
