@@ -317,7 +317,7 @@ class BiasEstimator:
         if not isinstance(shape_test, bool):
             raise ConfigError(f"BiasEstimator.shape_test: expected True or False, found {shape_test!r}")
         self.shape_test = shape_test
-        # the jump test's 2 jump_ticks samples, and step_time of them before the newer jump_ticks
+        # the newer jump_ticks samples of the jump test (4a), and step_time of them before (4b, 4d)
         self._hist_len = self.jump_ticks + max(self.step_ticks or 0, self.jump_ticks)
         self._alpha = -math.expm1(-dt / filter_time)
         if self.step_ticks is not None and self.shape_test:   # built here, not inside the control loop
@@ -330,7 +330,7 @@ class BiasEstimator:
         self._sum = [0.0] * self.dim
         self._k = 0
         self._prev: list[float] | None = None   # the zeroing's last sample (for tick-to-tick changes)
-        self._hist: list[Sequence[float]] = []  # the last 2 jump_ticks samples (for the jump test)
+        self._hist: list[Sequence[float]] = []  # the last _hist_len samples (step 4a, 4b and 4d)
         self._dabs = [0.0] * self.dim           # the zeroing's mean absolute tick-to-tick change (N)
         self._jump2 = self.jump_force ** 2      # the squared jump threshold (set by the zeroing)
         self._window: list[list[float]] | None = None   # residuals after a jump, while it is judged
@@ -444,7 +444,7 @@ class BiasEstimator:
         return [f0 - bias[0], f1 - bias[1], f2 - bias[2]]
 
     def _push(self, force: Sequence[float]) -> bool:
-        """Keep ``force`` in the jump test's history; whether it holds its 2 ``jump_ticks`` samples."""
+        """Keep ``force`` in the step rule's history; whether it holds its ``_hist_len`` samples."""
         hist = self._hist
         hist.append(tuple(force))
         if len(hist) > self._hist_len:
@@ -453,10 +453,12 @@ class BiasEstimator:
 
     def _open_window(self, residual: list[float]) -> None:
         """A jump was seen: judge the next ``step_time`` (:meth:`_judge_step`) if the force was flat
-        before it. The samples of the history before the newer ``jump_ticks`` (``step_time`` of them)
-        must agree half with half, per axis within three standard errors of the sensor's noise plus
-        0.1 N; their mean is the level before the jump. A hand's burst that rises from a pause, or a
-        slow swing, is not flat there."""
+        and at rest before it (step 4b). The samples of the history before the newer ``jump_ticks``
+        (``step_time`` of them) must agree half with half, per axis within four standard errors of
+        the sensor's noise plus 0.1 N; their mean is the level before the jump (:meth:`_at_rest`).
+        A slow swing is not flat there. A refused jump costs this loop, ``step_time`` of samples per
+        axis, on its tick, and the test of 4a may fire again on the next one (during the arm's
+        force ripple it fires on many quiet ticks: about 8 us each at the session's 125 Hz)."""
         m, bias, hist = self.jump_ticks, self.bias, self._hist
         n = len(residual)
         k = len(hist) - m
@@ -488,8 +490,9 @@ class BiasEstimator:
         """The shape test of step 4, along the level change: the samples from ``step_time`` before
         the jump to the end of its window fit a step (flat, one tick of change, flat) better, by
         ``_MODEL_MARGIN`` noise variances of the squared residuals, than the best first-order lag
-        (time constants :data:`_LAG_TIMES`, from 25 ms, half the simulated hand's; any onset): a
-        hand's force rises through its lag over several ticks, a sensor's offset in one."""
+        (time constants :data:`_LAG_TIMES`, from 35 ms; any onset): a hand's force rises through
+        its lag over several ticks, a sensor's offset in one. ``win`` is the window after the jump;
+        its first sample is the history's last, so it is left out."""
         n, base = len(level), self._base
         norm = math.sqrt(spread2)
         u = [(level[i] - base[i]) / norm for i in range(n)]
