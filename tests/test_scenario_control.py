@@ -55,6 +55,8 @@ def _scenario(**kw) -> Scenario:
         ({"control": {"fit_offer_time": -0.5}}, "key 'fit_offer_time': expected a number >= 0, found -0.5"),
         ({"control": {"bias_steps": "no"}}, "key 'bias_steps': expected true or false, found 'no'"),
         ({"control": {"fit_switch": "no"}}, "key 'fit_switch': expected true or false, found 'no'"),
+        ({"control": {"fit_commit_radius": -0.01}},
+         "key 'fit_commit_radius': expected a number >= 0, found -0.01"),
         ({"control": {"fit_min_guidance": "short"}},
          "key 'fit_min_guidance': expected a number >= 0, found 'short'"),
     ],
@@ -238,7 +240,7 @@ def test_the_task_fit_keys_reach_the_gate_and_a_suite_can_set_them(tmp_path):
     assert (default.window, default.evidence) == (0.5, 0.3)
     ow = apply_control(controller_config("proposed-learned"),
                        ControlSpec.from_dict({"fit_angle": 22.0, "fit_oppose_window": 0.25}))
-    assert ow.task_fit_params == {"fit_angle": 22.0, "oppose_window": 0.25}
+    assert ow.task_fit_params == {"commit_radius": 0.02, "fit_angle": 22.0, "oppose_window": 0.25}
     assert make_task(ow, tasks, initial=sc.task).oppose_window == 0.25
     offer = apply_control(controller_config("proposed"),
                           ControlSpec.from_dict({"commit": "let-go", "fit_offer_time": 0.5}))
@@ -254,6 +256,10 @@ def test_the_task_fit_keys_reach_the_gate_and_a_suite_can_set_them(tmp_path):
     assert make_task(controller_config("proposed-learned"), tasks, initial=sc.task).switch_by_fit
     switch_off = apply_control(controller_config("proposed"), ControlSpec.from_dict({"fit_switch": False}))
     assert switch_off.fit_switch is False and not make_task(switch_off, tasks, initial=sc.task).switch_by_fit
+    assert make_task(controller_config("proposed-learned"), tasks, initial=sc.task).commit_radius == 0.02
+    assert make_task(controller_config("proposed"), tasks, initial=sc.task).commit_radius is None
+    radius = apply_control(controller_config("proposed"), ControlSpec.from_dict({"fit_commit_radius": 0.03}))
+    assert make_task(radius, tasks, initial=sc.task).commit_radius == 0.03
     paper = apply_control(controller_config("paper"), ControlSpec.from_dict({"fit_switch": True}))
     assert not paper.fit_switch                                            # the paper's method as published
     bump = apply_control(controller_config("proposed"), ControlSpec.from_dict({"fit_min_guidance": 1.0}))

@@ -146,14 +146,52 @@ def test_a_let_go_after_holding_the_offer_back_declines_it():
     assert not g.holding and g.active_task == "b" and out[1] > 0.05
 
 
-def test_an_offer_held_back_when_h_drains_is_declined_too():
-    g = _gate(assist=0.45)
+@pytest.mark.parametrize("commit_radius", [None, 0.02])
+def test_an_offer_held_back_when_h_drains_is_declined_too(commit_radius):
+    g = _gate(assist=0.45, commit_radius=commit_radius)       # far from b's attractor (0, 1)
     _, x = _drive(g, [0.0, 0.15], [0.0, 5.0], 0.9, 1.5)      # offered b
     _, x = _drive(g, [0.0, 0.0], [0.0, -1.2], 0.9, 0.25, x)   # brakes lightly, not yet a let-go ...
     assert g.offering and not g.committed
     _, x = _drive(g, [0.0, 0.0], [0.0, -1.2], 0.05, DT, x)    # ... when h falls below h_guided
     out, _ = _drive(g, [0.0, 0.0], [0.0, 0.0], 0.0, 0.5, x)
     assert g.holding and g.active_task == "null" and np.all(out == 0.0)
+
+
+@pytest.mark.parametrize("how", ["h ends", "let-go"])
+def test_an_offer_held_back_within_commit_radius_of_its_attractor_is_committed_to(how):
+    # Traced under the learned gate (similar-task switches): the person brings the robot to 1-1.5 cm
+    # of the task's attractor and eases off; the gate closes on the light hand, and the stiffening
+    # robot, still offering 45 % of the field, presses into the resting hand: the force along the
+    # field is negative when h ends, and the task was declined (held 1-1.5 cm short, never recognised)
+    def run(commit_radius, start):
+        g = _gate(assist=0.45, commit_radius=commit_radius)
+        _, x = _drive(g, [0.0, 0.15], [0.0, 5.0], 0.9, 1.0, x=start)   # offered b on the way ...
+        assert g.offering
+        if how == "h ends":
+            _, x = _drive(g, [0.0, 0.0], [0.0, -1.2], 0.9, 0.26, x)    # ... rests, pressed back lightly
+            _, x = _drive(g, [0.0, 0.0], [0.0, -1.2], 0.05, DT, x)     # ... when h ends
+        else:
+            _, x = _drive(g, [0.0, 0.0], [0.0, -1.2], 0.9, 0.4, x)     # ... and lets go while pressed
+        out, _ = _drive(g, [0.0, 0.0], [0.0, 0.0], 0.0, 0.3, x)
+        return g, out, x
+    near = (0.0, 1.0 - 0.015 - 0.15 * 1.0)                          # it rests 15 mm before (0, 1)
+    g, out, x = run(None, near)
+    assert abs(np.linalg.norm(x - [0.0, 1.0]) - 0.015) < 1e-9
+    assert g.holding and g.active_task == "null" and np.all(out == 0.0)   # without the radius: declined
+    g, _, _ = run(0.02, near)
+    assert g.committed and not g.holding and g.active_task == "b"
+    g, out, _ = run(0.02, (0.0, 1.0 - 0.05 - 0.15 * 1.0))              # 5 cm before: declined as before
+    assert g.holding and g.active_task == "null" and np.all(out == 0.0)
+
+
+def test_commit_radius_needs_an_attractor():
+    tasks = {"a": lambda x: -np.asarray(x), "b": lambda x: np.array([0.0, 0.2])}   # no attractor
+    g = TaskFitGate(TaskAdaptation(tasks, initial="a", gain=100.0, law="matching"), assist=0.45,
+                    commit_radius=10.0)
+    _, x = _drive(g, [0.0, 0.15], [0.0, 5.0], 0.9, 1.0)
+    _, x = _drive(g, [0.0, 0.0], [0.0, -1.2], 0.9, 0.4, x)
+    _drive(g, [0.0, 0.0], [0.0, 0.0], 0.0, 0.3, x)
+    assert g.holding and g.active_task == "null"
 
 
 def test_a_task_that_stops_explaining_is_offered_anew():
@@ -223,6 +261,8 @@ def test_bad_parameters():
         TaskFitGate(object())
     with pytest.raises(ConfigError, match="assist"):
         TaskFitGate(TaskAdaptation({"a": LinearDS(-1.0)}), assist=0.0)
+    with pytest.raises(ConfigError, match="commit_radius"):
+        TaskFitGate(TaskAdaptation({"a": LinearDS(-1.0)}), commit_radius=-0.01)
 
 
 def _guide_off_field(gate, angle_deg, seconds, x=(0.0, 0.0)):

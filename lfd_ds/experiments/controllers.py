@@ -194,7 +194,7 @@ ROTATION = {"detector_mass": 1.0, "detector_damping": 2.0, "detector_max_acceler
 DETECTOR_KINDS = ("tank", "learned")
 #: The task-fit gate's arguments a configuration (or a scenario's ``[control]``) may set.
 TASK_FIT_PARAMS = ("fit_angle", "window", "evidence", "oppose_window", "offer_time", "min_guidance",
-                   "detected_law")
+                   "detected_law", "commit_radius")
 #: The tank under the learned gate: more sensitive than A.6's (the gate rejects what it lets through);
 #: chosen by ``lfd-ds tune`` on training logs (see the README).
 LEARNED_TANK = {**DETECTOR, "tank_size": 1.0, "trigger": 0.5, "dissipation": 1.5}
@@ -205,6 +205,9 @@ LEARNED_TANK = {**DETECTOR, "tank_size": 1.0, "trigger": 0.5, "dissipation": 1.5
 #: robot (docs/learned-detection.md, "The close time"), so it is off.
 LEARNED_GATE = {"p_on": 0.7, "p_off": 0.3, "rise_time": 0.1, "fall_time": 0.1, "confirm_time": 0.3,
                 "rearm_time": 0.6, "latch_time": 0.1, "close_time": 0.0}
+#: ``proposed-learned``'s task-fit gate commits to an offer that a light force holds back at the end
+#: of its guidance if the robot is this close to the task's attractor (m; the goal-error target).
+COMMIT_RADIUS = 0.02
 #: Continuous-time gain of the proposed controller's (matching-law) task adaptation (s/m^2).
 PROPOSED_GAIN = 100.0
 #: ``proposed-learned`` takes ``proposed``'s task-fit gate whole: its values (20 degrees, a 0.5 s
@@ -261,9 +264,10 @@ class ControllerConfig:
     task_fit_params : dict
         Arguments of the task-fit gate other than its defaults (:data:`TASK_FIT_PARAMS`:
         ``fit_angle``, ``window``, ``evidence``, ``oppose_window``, ``offer_time``,
-        ``min_guidance``, ``detected_law``; a scenario's ``[control] fit_angle``, ``fit_window``,
-        ``fit_evidence``, ``fit_oppose_window``, ``fit_offer_time``, ``fit_min_guidance``,
-        ``fit_detected_law``), for example ``{"fit_angle": 25.0}``.
+        ``min_guidance``, ``detected_law``, ``commit_radius``; a scenario's ``[control]
+        fit_angle``, ``fit_window``, ``fit_evidence``, ``fit_oppose_window``, ``fit_offer_time``,
+        ``fit_min_guidance``, ``fit_detected_law``, ``fit_commit_radius``), for example
+        ``{"fit_angle": 25.0}``; ``proposed-learned`` sets ``commit_radius`` (:data:`COMMIT_RADIUS`).
     limits : CommandLimits or None
         Speed and acceleration limits on every command (the workspace box comes from the tasks).
     bias_steps : bool
@@ -421,7 +425,7 @@ def controller_config(name: str, adaptation_gain: float | None = None) -> Contro
         learned = name == "proposed-learned"
         if learned:
             common.update(detector_kind="learned", classifier=str(default_classifier_path()),
-                          gate=LEARNED_GATE)
+                          gate=LEARNED_GATE, task_fit_params={"commit_radius": COMMIT_RADIUS})
         # the matching law's raw updates scale with the squared speed of the fields, which are slow
         # (0.05-0.1 m/s) near the starts of the learned tasks: a larger gain than the authors' law
         # needs lets a similar task win within 1-1.6 s of guidance (tuned on seeds 0-2)
@@ -505,8 +509,8 @@ def apply_control(config: ControllerConfig, control) -> ControllerConfig:
     baselines have no h to scale with); ``wrench = "full"`` to the detector controllers (tank or
     learned gate): the fixed baselines run such a scenario on the force, holding the orientation;
     ``commit`` and the gate's ``fit_angle``, ``fit_window``, ``fit_evidence``,
-    ``fit_oppose_window``, ``fit_offer_time``, ``fit_min_guidance`` and ``fit_detected_law`` to the
-    controllers with the task-fit gate, when they run the task
+    ``fit_oppose_window``, ``fit_offer_time``, ``fit_min_guidance``, ``fit_detected_law`` and
+    ``fit_commit_radius`` to the controllers with the task-fit gate, when they run the task
     adaptation (the file's values over the controller's own ``task_fit_params``); ``probe`` to
     the guarded detector controllers (``proposed``, ``proposed-learned``; not ``paper``, the
     method as published) on force scenarios (``wrench = "force"``); ``bias_steps`` to the controllers

@@ -468,6 +468,11 @@ class ControlSpec:
         Whether, once a guidance is detected, a task other than the beliefs' winner that explains
         it takes over (``ControllerConfig.fit_switch``, the task-fit gate's ``switch_by_fit``);
         None: the controller's own (on in both proposed controllers).
+    fit_commit_radius : float or None
+        An offer that a light force holds back at the end of its guidance is still committed to
+        when the robot is within this distance (m, >= 0) of the task's attractor (the task-fit
+        gate's ``commit_radius``); None: the controller's own (0.02 m in ``proposed-learned``,
+        none in ``proposed``).
     """
 
     ds: str = "adaptive"
@@ -484,10 +489,12 @@ class ControlSpec:
     bias_steps: bool | None = None
     fit_detected_law: str | None = None
     fit_switch: bool | None = None
+    fit_commit_radius: float | None = None
 
     #: keys left out of :meth:`Scenario.as_dict` at their default (None)
     OPTIONAL = ("commit", "fit_angle", "fit_window", "fit_evidence", "fit_oppose_window", "fit_offer_time",
-                "fit_min_guidance", "probe", "bias_steps", "fit_detected_law", "fit_switch")
+                "fit_min_guidance", "probe", "bias_steps", "fit_detected_law", "fit_switch",
+                "fit_commit_radius")
 
     @classmethod
     def from_dict(cls, data, where: str = "control") -> ControlSpec:
@@ -506,7 +513,8 @@ class ControlSpec:
             if angle >= 90.0:
                 raise w.fail("fit_angle", "an angle in (0, 90) degrees", self.fit_angle)
             object.__setattr__(self, "fit_angle", angle)
-        for key in ("fit_window", "fit_evidence", "fit_oppose_window", "fit_offer_time", "fit_min_guidance"):
+        for key in ("fit_window", "fit_evidence", "fit_oppose_window", "fit_offer_time", "fit_min_guidance",
+                    "fit_commit_radius"):
             if getattr(self, key) is not None:
                 object.__setattr__(self, key, w.number(key, getattr(self, key), low=0.0))
         if self.probe is not None and not isinstance(self.probe, bool):
@@ -524,7 +532,8 @@ class ControlSpec:
         (``fit_switch`` is the controller's :attr:`ControllerConfig.fit_switch` instead)."""
         names = (("fit_angle", "fit_angle"), ("fit_window", "window"), ("fit_evidence", "evidence"),
                  ("fit_oppose_window", "oppose_window"), ("fit_offer_time", "offer_time"),
-                 ("fit_min_guidance", "min_guidance"), ("fit_detected_law", "detected_law"))
+                 ("fit_min_guidance", "min_guidance"), ("fit_detected_law", "detected_law"),
+                 ("fit_commit_radius", "commit_radius"))
         return {arg: getattr(self, key) for key, arg in names if getattr(self, key) is not None}
 
     @property

@@ -80,6 +80,9 @@ one line naming the file, the key, what was expected and what was found)::
                                      # proposed controllers)
     fit_switch = true                # a task other than the beliefs' winner that explains a detected
                                      # guidance takes it over (false: only the winner can)
+    fit_commit_radius = 0.02         # an offer a light force holds back at its end is committed to
+                                     # within this distance (m) of the task's attractor
+                                     # (default: 0.02 in proposed-learned, none in proposed)
     probe = false                    # true: the guarded controllers probe every contact with a
                                      # 3.2 mm out-and-back motion, follow it only if the force answers
                                      # (interaction/probe_gate.py; force scenarios only)

@@ -65,6 +65,23 @@ adds the missing case:
   it carry at 45 %, and a similar-task switch is recognised only at the let-go; with 0.4 s, Fig. 13
   reproduces and a recognition comes up to 0.4 s later (2 of 15 held-out similar switches then
   took 2.13-2.20 s, over the 2 s target), while every point that is no task is left alone.
+* **Brought to the task's goal** (``commit_radius``; off in this class and in ``proposed``, 2 cm
+  in ``proposed-learned``). A light force that holds an offer back when its guidance ends, or at
+  the let-go, declines it; but within ``commit_radius`` of the offered task's attractor the offer
+  is committed to all the same: the hand has brought the robot to the task's goal, and what it
+  resists is the last centimetre or two of the pull. Traced under the learned gate on three
+  similar-task switches it never recognised: the person arrives 1-1.5 cm before the attractor
+  (where the simulated hand counts as arrived) and eases off, the gate closes on the light hand
+  (about 0.2 s), and meanwhile the stiffening robot, still offering ``assist`` of the field,
+  presses into the resting hand, so the force along the field turns negative (-0.6 to -1.1 N)
+  just before h ends, and the task the person had brought the robot to was declined. With the
+  tank alone h stays up while the hand rests, the robot follows it, and the let-go test commits.
+  Judging the force on the last tick the robot still followed instead (tried first) won those
+  three runs back but also committed a person resting at a point that is no task, 18 cm from
+  reach-left's attractor, to reach-left: the press into the resting hand is the one sign that the
+  hand wanted to stay, and only the distance to the goal tells the two apart. 2 cm is the
+  goal-error target, so a point that is no task but lies within it of an attractor ends at the
+  attractor within the target; the off-task points of the default suite are 5 cm and more away.
 * **Judging a detected guidance by its direction** (``detected_law``; off by default, also in
   the ``proposed`` controllers; a scenario's ``[control] fit_detected_law`` turns it on). From
   the tick h reaches ``h_passive`` until the guidance ends, the adaptation's beliefs move by ``detected_law``
@@ -207,6 +224,11 @@ class TaskFitGate:
         Whether a task other than the beliefs' winner may take over a detected guidance that it
         explains while the winner does not (see the module docstring, "Switching by the fit").
         Default False: only the beliefs' winner can explain a guidance.
+    commit_radius : float or None
+        With ``assist < 1``: an offer that a light force holds back when its guidance ends, or
+        at the let-go, is still committed to if the robot is within this distance (m) of the
+        offered task's attractor (see the module docstring, "Brought to the task's goal"). None
+        (default): never; tasks without an attractor never.
     """
 
     #: The controller passes h and the force to :meth:`step`.
@@ -234,6 +256,7 @@ class TaskFitGate:
         min_guidance: float | None = None,
         detected_law: str | None = None,
         switch_by_fit: bool = False,
+        commit_radius: float | None = None,
     ):
         if not isinstance(adaptation, TaskAdaptation):
             raise ConfigError(f"adaptation: expected a TaskAdaptation, found {type(adaptation).__name__}")
@@ -255,6 +278,7 @@ class TaskFitGate:
             ("oppose_window", window if oppose_window is None else oppose_window),
             ("offer_time", 0.0 if offer_time is None else offer_time),
             ("min_guidance", 0.0 if min_guidance is None else min_guidance),
+            ("commit_radius", 0.0 if commit_radius is None else commit_radius),
         ):
             if not (math.isfinite(v) and v >= 0):
                 raise ConfigError(f"{name}: expected a number >= 0, found {v!r}")
@@ -266,6 +290,11 @@ class TaskFitGate:
             raise ConfigError(f"switch_by_fit: expected true or false, found {switch_by_fit!r}")
         self.detected_law = detected_law
         self.switch_by_fit = switch_by_fit
+        self.commit_radius = None if commit_radius is None else float(commit_radius)
+        self._attractors: list[list[float] | None] = [None]   # the null DS has none
+        for f in adaptation._fns:
+            a = getattr(f, "attractor", None)
+            self._attractors.append(None if a is None else [float(v) for v in np.asarray(a).reshape(-1)])
         self.adaptation = adaptation
         self.assist = float(assist)
         self.release_force = float(release_force)
@@ -403,7 +432,8 @@ class TaskFitGate:
             self._bump = False
             self._prior = list(self.adaptation._b)   # what a bump returns to
         if not guided and self._guided:
-            if self.offering and self._along < -self.commit_oppose:
+            if (self.offering and self._along < -self.commit_oppose
+                    and not self._at_goal(xl, self.adaptation.winner)):
                 self.explained = False    # h ends while a light force holds the offer back: decline
             if self._passive_ok and not self.explained:
                 self.adaptation.reset(0)  # a detected guidance ends and no task explained it: hold
@@ -461,7 +491,7 @@ class TaskFitGate:
                             and self._along >= -self.commit_oppose):
                         self.committed = True     # offered long enough, and not held back
                 if not self.committed and self._light >= self.release_time:
-                    if self._along >= -self.commit_oppose:  # let go: the offer carries on alone
+                    if self._along >= -self.commit_oppose or self._at_goal(xl, w):  # let go: it carries on
                         self.committed = True
                     else:                                   # a light force holds the offer back
                         self._cos, self._oppose, self._seen = 0.0, 0.0, 0.0
@@ -481,6 +511,17 @@ class TaskFitGate:
             out = xt
         self._out = out
         return out
+
+    def _at_goal(self, xl: list[float], w: int) -> bool:
+        """Whether the robot is within ``commit_radius`` of task ``w``'s attractor."""
+        r = self.commit_radius
+        a = self._attractors[w] if 0 <= w < len(self._attractors) else None
+        if r is None or a is None or len(a) != len(xl):
+            return False
+        d2 = 0.0
+        for xi, ai in zip(xl, a, strict=True):
+            d2 += (xi - ai) * (xi - ai)
+        return d2 <= r * r
 
     def _bump_over(self, on: bool, dt: float) -> bool:
         """Count this guidance's hand-on time; True on the tick a bump ends (``min_guidance``): the
