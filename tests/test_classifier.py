@@ -149,15 +149,17 @@ def test_file_round_trip_and_tampering(fitted, tmp_path):
 )
 def test_h_eff_stays_in_the_unit_interval_under_any_input(fitted, forces, speeds):
     clf = fitted[0]
-    det = LearnedDetector(GuidanceDetector(dt=DT, dim=3, **TANK), clf)
-    for f in forces:
-        det.set_motion([speeds, 0.0, 0.0])
-        h = det.step(f)
-        assert 0.0 <= h <= 1.0 and h <= det.tank_h + 1e-12 and 0.0 <= det.g <= 1.0
-        assert math.isfinite(det.p)
+    for leaky in (False, True):
+        det = LearnedDetector(GuidanceDetector(dt=DT, dim=3, **TANK), clf, confirm_time=0.05,
+                              leaky_confirm=leaky)
+        for f in forces:
+            det.set_motion([speeds, 0.0, 0.0])
+            h = det.step(f)
+            assert 0.0 <= h <= 1.0 and h <= det.tank_h + 1e-12 and 0.0 <= det.g <= 1.0
+            assert math.isfinite(det.p)
 
 
-def _gate(g, target, held, outside, low, p, supported=True, quiet=0.0, confirm=0.0, close=0.0):
+def _gate(g, target, held, outside, low, p, supported=True, quiet=0.0, confirm=0.0, close=0.0, leaky=False):
     return gate_step(
         g,
         target,
@@ -176,6 +178,7 @@ def _gate(g, target, held, outside, low, p, supported=True, quiet=0.0, confirm=0
         rearm=0.6,
         latch=2 * DT,
         close=close,
+        leaky=leaky,
     )
 
 
@@ -222,6 +225,42 @@ def test_the_gate_closes_only_after_close_time_but_a_latch_closes_it_at_once():
     # leaving the support latches and closes at once, whatever the close time
     st = _gate(*_gate(*opened, 0.9, supported=False, close=1.0), 0.9, supported=False, close=1.0)
     assert st[1] == 0.0
+
+
+def _ticks_to_open(ps, leaky, confirm=0.2):
+    st = (0.0, 0.0, 0.0, 0.0, 0.0)
+    for k, p in enumerate(ps):
+        st = _gate(*st, p, confirm=confirm, leaky=leaky)
+        if st[1] == 1.0:
+            return k + 1
+    return None
+
+
+def test_a_leaky_confirmation_costs_a_doubtful_window_instead_of_the_whole_count():
+    # 0.2 s confirmation = 25 ticks; 20 sure ticks, 2 doubtful (p <= p_off), then sure again
+    ps = [0.9] * 20 + [0.1] * 2 + [0.9] * 40
+    assert _ticks_to_open(ps, leaky=False) == 22 + 25          # the count starts again
+    assert _ticks_to_open(ps, leaky=True) == 22 + 7            # 20 - 2 = 18 kept: 7 more
+    # between the thresholds the leaky count holds; the restarting one starts again
+    ps = [0.9] * 20 + [0.5] * 5 + [0.9] * 40
+    assert _ticks_to_open(ps, leaky=True) == 25 + 5
+    assert _ticks_to_open(ps, leaky=False) == 25 + 25
+    # it still needs as many sure ticks as doubtful ones plus the confirmation
+    assert _ticks_to_open([0.9, 0.1] * 200, leaky=True) is None
+    assert _ticks_to_open([0.9] * 24, leaky=True) is None
+    # the count is the contact's: it is zero while the force is off (quiet > 0)
+    st = (0.0, 0.0, 0.0, 0.0, 0.0)
+    for _ in range(20):
+        st = _gate(*st, 0.9, confirm=0.2, leaky=True)
+    st = _gate(*st, 0.9, quiet=DT, confirm=0.2, leaky=True)
+    assert st[2] == 0.0
+    # the count is capped at the confirmation: a long sure stretch does not bank time for later
+    st = (0.0, 0.0, 0.0, 0.0, 0.0)
+    for _ in range(200):
+        st = _gate(*st, 0.9, confirm=0.2, leaky=True)
+    assert st[2] == pytest.approx(0.2)
+    with pytest.raises(ConfigError, match="leaky_confirm"):
+        LearnedDetector(GuidanceDetector(dt=DT, dim=3, **TANK), GuidanceClassifier(), leaky_confirm=1)
 
 
 def _h_eff(clf, F, **gate):

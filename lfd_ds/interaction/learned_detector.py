@@ -9,6 +9,22 @@ it is and multiplies its interaction ratio by a gate ``g`` in [0, 1] that a
   ``confirm_time`` (a persistence rule, as in intentional-contact detectors that ask for 1 s of
   consistent windows) and 0 once ``p <= p_off`` has held for ``close_time`` (hysteresis: between
   the two the target holds);
+* with ``leaky_confirm`` (opt-in; off in ``proposed-learned``, see below) the confirmation is a
+  counter, not a stopwatch: it counts up while ``p >= p_on``, down while ``p <= p_off``, holds in between, and
+  stays within ``[0, confirm_time]``. Why: with 2 N of sensor noise per axis a person pushing
+  18.7 N against the still robot gave ``p >= p_on`` for 0.296 s, then one doubtful window, and the
+  stopwatch started again, twice (traced on seed 60 of ``sensor-noise-2N``: detected after 1.36 s
+  against the 1 s target); the counter keeps what the sure windows showed and asks as many sure
+  windows as there were doubtful ones. It still needs ``confirm_time`` more sure than doubtful
+  windows, the cap keeps a long push from banking time, and the count is zero while the force is
+  off (the features' ``quiet``): without that, a few windows of high ``p`` just after a let-go
+  found the count still full, reopened the gate on the tank's undrained h, and made 0.06-0.28 s
+  false detections (tuning seeds 0-4: fig13, a weak and a hesitant person, two drifting biases);
+  within one contact the count is what counts, as before. Why it is off: it rides out the
+  doubt a slow wobble raises too. On the tuning seeds 0-4 (docs/learned-detection.md, "A leaky
+  confirmation") ``proposed-learned`` met 301 of 320 runs with it against 291 (similar switches,
+  command delays, 2 N noise, hesitant people), but the 0.3 Hz wobble dragged the robot 40-382 mm
+  instead of 16-35 mm, and once to another task's attractor;
 * a contact whose features leave the *support* of the guidance seen in training for ``latch_time``
   (for example a force that keeps rising for longer than any person's did, or swings straight
   back) is rejected until the force has been off for ``rearm_time``: the classifier is not asked
@@ -77,10 +93,15 @@ def gate_step(
     rearm: float = 0.6,
     latch: float = 0.1,
     close: float = 0.0,
+    leaky: bool = False,
 ) -> tuple[float, float, float, float, float]:
     """One step of the gate (pure): returns ``(g, target, held, outside, low)``.
 
     ``held`` is how long ``p >= p_on`` has held (s); the target opens once it reaches ``confirm``.
+    With ``leaky`` it is a counter instead: up by ``dt`` while ``p >= p_on``, down by ``dt`` while
+    ``p <= p_off``, unchanged in between, kept within ``[0, confirm]``, and zero while the force
+    is off (``quiet > 0``), so a few doubtful windows cost as many good ones instead of the whole
+    count (see the module docstring).
     ``low`` is how long ``p <= p_off`` has held (s); the target closes once it reaches ``close``
     (0: at the first such tick), so a single doubtful window inside a confirmed guidance does not
     drop it. ``outside`` is how long this contact has stayed outside the classifier's support
@@ -96,7 +117,14 @@ def gate_step(
     latched = outside >= latch - 1e-12
     if latched:
         p = 0.0
-    held = held + dt if p >= p_on else 0.0
+    if not leaky:
+        held = held + dt if p >= p_on else 0.0
+    elif quiet > 0.0:
+        held = 0.0                      # the force is off: the count belongs to the contact that ended
+    elif p >= p_on:
+        held = held + dt if held + dt < confirm else confirm
+    elif p <= p_off:
+        held = held - dt if held > dt else 0.0
     low = low + dt if p <= p_off else 0.0
     if p >= p_on and held >= confirm - 1e-12:
         target = 1.0
@@ -122,6 +150,7 @@ def replay_gate(
     rearm_time: float = 0.6,
     latch_time: float = 0.1,
     close_time: float = 0.0,
+    leaky_confirm: bool = False,
 ) -> np.ndarray:
     """``h_eff`` of a :class:`LearnedDetector` replayed from the tank's ``h``, the classifier's ``p``
     and support test, and the features' quiet time of every tick (the same :func:`gate_step`)."""
@@ -149,6 +178,7 @@ def replay_gate(
             rearm=rearm_time,
             latch=latch_time,
             close=close_time,
+            leaky=leaky_confirm,
         )
         out[k] = h[k] * g
     return out
@@ -173,6 +203,9 @@ class LearnedDetector(WrappedDetector):
         How long a contact must stay outside the support to be rejected (s).
     close_time : float, default 0
         How long ``p <= p_off`` must hold before the gate closes (s); 0 closes at the first such tick.
+    leaky_confirm : bool, default False
+        Count the confirmation up and down (:func:`gate_step` ``leaky``) instead of restarting it
+        at every tick with ``p < p_on``.
 
     Notes
     -----
@@ -195,6 +228,7 @@ class LearnedDetector(WrappedDetector):
         rearm_time: float = 0.6,
         latch_time: float = 0.1,
         close_time: float = 0.0,
+        leaky_confirm: bool = False,
     ):
         if not isinstance(tank, GuidanceDetector):
             raise ConfigError(f"tank: expected a GuidanceDetector, found {type(tank).__name__}")
@@ -215,6 +249,9 @@ class LearnedDetector(WrappedDetector):
         ):
             if not (math.isfinite(v) and v >= 0):
                 raise ConfigError(f"{name}: expected a time >= 0 (s), found {v!r}")
+        if not isinstance(leaky_confirm, bool):
+            raise ConfigError(f"leaky_confirm: expected true or false, found {leaky_confirm!r}")
+        self.leaky_confirm = leaky_confirm
         self.confirm_time = float(confirm_time)
         self.rearm_time = float(rearm_time)
         self.latch_time = float(latch_time)
@@ -270,6 +307,7 @@ class LearnedDetector(WrappedDetector):
             rearm=self.rearm_time,
             latch=self.latch_time,
             close=self.close_time,
+            leaky=self.leaky_confirm,
         )
         self._h = h * self.g
         return self._h

@@ -124,6 +124,7 @@ def tune_from_logs(
     confirm_times: Sequence[float] = CONFIRM_TIMES,
     contacts: Sequence[np.ndarray | None] | None = None,
     close_time: float = 0.0,
+    leaky_confirm: bool = False,
 ) -> LogTuning:
     """Choose the tank (and the classifier's threshold) from recorded logs (module docstring).
 
@@ -149,6 +150,9 @@ def tune_from_logs(
         Per guidance log, who touched the tool (the onset is its first contact).
     close_time : float, default 0
         The gate's close time (s), kept fixed while the grid is searched.
+    leaky_confirm : bool, default False
+        Whether the gate's confirmation counts up and down (``LearnedDetector``'s
+        ``leaky_confirm``), kept fixed while the grid is searched.
     """
     if not guidance:
         raise DataError("tune: expected at least one guidance log, found none")
@@ -227,6 +231,7 @@ def tune_from_logs(
         p_ons,
         confirm_times,
         close_time,
+        leaky_confirm,
     )
 
 
@@ -260,6 +265,7 @@ def _tune_gate(
     p_ons,
     confirm_times,
     close_time,
+    leaky_confirm=False,
 ) -> LogTuning:
     used = set(classifier._columns_names())
     if used & set(TANK_FEATURES):
@@ -287,6 +293,7 @@ def _tune_gate(
                     "fall_time": 0.1,
                     "confirm_time": c,
                     "close_time": close_time,
+                    "leaky_confirm": leaky_confirm,
                 }
                 gd = [
                     _delay(replay_gate(h, *inp, dt, **gate), s, dt)
