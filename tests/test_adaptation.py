@@ -9,6 +9,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from lfd_ds.ds.analytic import LinearDS
 from lfd_ds.errors import ConfigError, DataError
 from lfd_ds.interaction.adaptation import (
     TaskAdaptation,
@@ -502,3 +503,10 @@ def test_direction_law_switches_to_a_similar_task_sooner_than_the_matching_law(a
     assert direction < 0.75 * matching, (direction, matching)
     # and it does not depend on how fast the person moves the robot (above the fade-out speed)
     assert _switch_time("direction", 100.0, angle, 0.2) == pytest.approx(direction, abs=2e-3)
+
+
+def test_attractors_are_aligned_with_the_beliefs():
+    ad = TaskAdaptation({"a": LinearDS(-np.eye(2), attractor=[1.0, 2.0]), "b": lambda x: -np.asarray(x)})
+    null, a, b = ad.attractors
+    assert null is None and b is None
+    np.testing.assert_array_equal(a, [1.0, 2.0])

@@ -42,12 +42,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="how long p(guidance) must stay low before the gate closes (s, kept fixed; default "
         f"{LEARNED_GATE['close_time']:g}, the shipped gate's)",
     )
+    leaky = "on" if LEARNED_GATE.get("leaky_confirm") else "off"
     parser.add_argument(
         "--leaky-confirm",
         choices=("on", "off"),
-        default="on" if LEARNED_GATE.get("leaky_confirm") else "off",
+        default=leaky,
         help="whether the gate's confirmation counts up and down instead of restarting at a doubtful "
-        f"window (default {'on' if LEARNED_GATE.get('leaky_confirm') else 'off'}, the shipped gate's)",
+        f"window (default {leaky}, the shipped gate's)",
     )
     parser.add_argument("--json", metavar="PATH", help="also write the result as JSON")
 

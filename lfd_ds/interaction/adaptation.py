@@ -302,6 +302,16 @@ class TaskAdaptation:
         return len(self._fns)
 
     @property
+    def attractors(self) -> tuple[np.ndarray | None, ...]:
+        """The tasks' attractors, aligned with :attr:`beliefs`: None for the null DS and for a task
+        without one (a plain callable)."""
+        out: list[np.ndarray | None] = [None]
+        for f in self._fns:
+            a = getattr(f, "attractor", None)
+            out.append(None if a is None else np.array(a, dtype=float).reshape(-1))
+        return tuple(out)
+
+    @property
     def dim(self) -> int | None:
         """State dimension d (``None`` until known)."""
         return self._dim

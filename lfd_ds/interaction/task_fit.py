@@ -291,10 +291,7 @@ class TaskFitGate:
         self.detected_law = detected_law
         self.switch_by_fit = switch_by_fit
         self.commit_radius = None if commit_radius is None else float(commit_radius)
-        self._attractors: list[list[float] | None] = [None]   # the null DS has none
-        for f in adaptation._fns:
-            a = getattr(f, "attractor", None)
-            self._attractors.append(None if a is None else [float(v) for v in np.asarray(a).reshape(-1)])
+        self._attractors = [None if a is None else a.tolist() for a in adaptation.attractors]
         self.adaptation = adaptation
         self.assist = float(assist)
         self.release_force = float(release_force)
@@ -514,14 +511,10 @@ class TaskFitGate:
 
     def _at_goal(self, xl: list[float], w: int) -> bool:
         """Whether the robot is within ``commit_radius`` of task ``w``'s attractor."""
-        r = self.commit_radius
         a = self._attractors[w] if 0 <= w < len(self._attractors) else None
-        if r is None or a is None or len(a) != len(xl):
+        if self.commit_radius is None or a is None or len(a) != len(xl):
             return False
-        d2 = 0.0
-        for xi, ai in zip(xl, a, strict=True):
-            d2 += (xi - ai) * (xi - ai)
-        return d2 <= r * r
+        return math.dist(xl, a) <= self.commit_radius
 
     def _bump_over(self, on: bool, dt: float) -> bool:
         """Count this guidance's hand-on time; True on the tick a bump ends (``min_guidance``): the
