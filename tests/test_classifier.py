@@ -10,8 +10,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from lfd_ds.cli import main
 from lfd_ds.data.wrench_logs import load_wrench_log
 from lfd_ds.errors import ConfigError, DataError, ModelFileError
+from lfd_ds.experiments.detection import noisier, train_classifier
 from lfd_ds.interaction.classifier import GuidanceClassifier, load_classifier
 from lfd_ds.interaction.detector import GuidanceDetector
 from lfd_ds.interaction.features import N_FEATURES, GuidanceFeatures
@@ -369,7 +371,7 @@ def test_the_force_gate_is_trained_and_scored_on_force_scenarios_only():
 
 def test_training_from_simulation_and_from_its_logs_gives_one_classifier(tmp_path):
     """The fit depends on the order of its samples: both paths train in the canonical order."""
-    from lfd_ds.experiments.detection import canonical_order, load_logs, save_logs, train_classifier
+    from lfd_ds.experiments.detection import canonical_order, load_logs, save_logs
 
     rng = np.random.default_rng(5)
     traces = []
@@ -403,6 +405,7 @@ def test_the_shipped_classifier_is_what_training_writes_now():
 
     rec = load_classifier(default_classifier_path()).training_
     assert rec["tank"] == LEARNED_TANK
+    assert "noise_augment" not in rec          # trained without the noisier sensor (measured, not shipped)
     assert rec["held_out_families"] == list(HELD_OUT_FAMILIES) and rec["seeds"] == list(TRAIN_SEEDS)
     assert rec["scenarios"] == 48 and rec["sessions"] == 96
 
@@ -513,3 +516,71 @@ def test_the_evaluation_records_its_sessions_with_the_deployed_bias_guard_unless
     with pytest.raises(Stop):
         cmd.run(parser.parse_args(["eval", "--out", str(tmp_path), *flag]))
     assert seen["controller"] == recording_controller().replace(bias_steps=want)
+
+
+def _trace(name, F, contact, seed, V=None):
+    F = np.asarray(F, dtype=np.float32)
+    return {"scenario": name, "family": name, "seed": seed, "dt": DT, "force": F,
+            "velocity": np.zeros_like(F) if V is None else V.astype(np.float32), "contact": contact}
+
+
+def test_noisier_adds_noise_to_every_second_trace_and_nothing_else():
+    traces = [_trace(f"s{i}", _push(T=300), np.arange(300) >= 100, 100 + i) for i in range(4)]
+    out = noisier(traces, (1.0, 3.0), random_state=0)
+    assert [t["scenario"] for t in out] == [t["scenario"] for t in traces]
+    for i, (a, b) in enumerate(zip(traces, out, strict=True)):
+        assert b["contact"] is a["contact"] and b["velocity"] is a["velocity"]
+        d = np.asarray(b["force"], float) - np.asarray(a["force"], float)
+        if i % 2 == 0:
+            assert b is a
+        else:
+            assert 0.8 < d.std() < 3.2 and b["force"].dtype == np.float32
+    again = noisier(traces, (1.0, 3.0), random_state=0)
+    assert all(np.array_equal(x["force"], y["force"]) for x, y in zip(out, again, strict=True))
+    assert not np.array_equal(noisier(traces, (1.0, 3.0), random_state=1)[1]["force"], out[1]["force"])
+    assert noisier(traces, None) == traces and noisier(traces, (0.0, 0.0)) == traces
+    assert np.array_equal(traces[1]["force"], _push(T=300).astype(np.float32))   # the input is kept
+
+
+@pytest.mark.parametrize("bad", [(2.0, 1.0), (-1.0, 1.0), (0.0, math.nan), (0.0, math.inf)])
+def test_noisier_refuses_a_bad_range(bad):
+    with pytest.raises(ConfigError, match="noise"):
+        noisier([_trace("a", _push(T=50), np.ones(50, bool), 0)] * 2, bad)
+
+
+def test_a_noisy_hand_stays_a_hand_once_trained_through_a_noisier_sensor():
+    """Trained on clean pushes beside vibrations and wobbles, the classifier takes a push seen
+    through 2.5 N of sensor noise for a disturbance on about half its windows; with every second
+    training session seen through a noisier sensor it does not (fails with ``noise=None``)."""
+    rng = np.random.default_rng(3)
+    traces = []
+    t = np.arange(600) * DT
+    for seed in (100, 101, 102, 103):
+        for name, F, c in (
+            ("push", _push(force=rng.uniform(8, 18)), np.arange(600) >= 100),
+            ("vibration", np.stack([6 * np.sin(2 * np.pi * rng.uniform(6, 12) * t)] + [np.zeros(600)] * 2, 1),
+             np.zeros(600, bool)),
+            ("wobble", _wobble(amp=rng.uniform(6, 10), hz=1.2), np.zeros(600, bool)),
+        ):
+            F = F + rng.normal(0, 0.3, F.shape)
+            V = np.zeros((600, 3))
+            if name == "push":
+                V[150:, 0] = 0.1                             # the robot yields to the hand
+            traces.append(_trace(name, F, c, seed, V))
+    V = np.zeros((600, 3))
+    V[150:, 0] = 0.1
+    noisy_push = _features(_push(force=12.0) + np.random.default_rng(9).normal(0, 2.5, (600, 3)), V)
+    doubtful = {}
+    for noise in (None, (1.0, 3.0)):
+        clf, rep, _ = train_classifier(traces=traces, held_out=(), tank=TANK, hidden=4, noise=noise)
+        doubtful[noise] = float(np.mean(clf.predict_proba(noisy_push)[150:, 1] < 0.7))
+        assert ("noise_augment" in clf.training_) == (noise is not None)
+    assert doubtful[None] > 0.3 and doubtful[(1.0, 3.0)] < 0.02, doubtful
+
+
+@pytest.mark.parametrize("noise", [["3", "1"], ["1", "nan"], ["-1", "2"]])
+def test_classifier_train_refuses_a_bad_noise_range_before_simulating(tmp_path, capsys, noise):
+    assert main(["classifier", "train", "--out", str(tmp_path), "--noise", *noise]) == 1
+    err = capsys.readouterr().err.strip()
+    assert "noise: expected 0 <= low <= high (N)" in err and err.count("\n") == 0
+    assert not (tmp_path / "guidance.json").exists()

@@ -14,11 +14,13 @@ from lfd_ds.experiments.controllers import DETECTOR, LEARNED_GATE, LEARNED_TANK,
 from lfd_ds.experiments.detection import (
     EVAL_SEEDS,
     HELD_OUT_FAMILIES,
+    NOISE_AUGMENT,
     TRAIN_SEEDS,
     evaluate_classifier,
     force_scenarios,
     generate_traces,
     load_logs,
+    noise_range,
     recording_controller,
     recording_record,
     save_logs,
@@ -66,6 +68,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     t.add_argument("--hidden", type=int, default=16, help="hidden units (0: logistic regression)")
     t.add_argument("--logs", help="also write the training sessions as wrench logs here (for lfd-ds tune)")
     t.add_argument(
+        "--noise",
+        type=float,
+        nargs=2,
+        metavar=("LOW", "HIGH"),
+        help="also show every second training session through a noisier sensor: white noise of a "
+        "standard deviation drawn from LOW..HIGH N per axis added to its force (e.g. "
+        f"{NOISE_AUGMENT[0]:g} {NOISE_AUGMENT[1]:g}; default off, as for the shipped classifier: "
+        "docs/learned-detection.md, 'A noisier sensor in training')",
+    )
+    t.add_argument(
         "--from-logs",
         metavar="DIR",
         help="fit on labelled wrench logs (npz with t, force, contact) instead of simulating",
@@ -111,6 +123,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"outputs: {out / 'probe.json'}")
         return 0
     if args.action == "train":
+        noise = None if args.noise is None else noise_range(args.noise)   # refused before simulating
         t0 = time.perf_counter()
         given = load_logs(args.from_logs) if args.from_logs else None
         models = "" if given is not None else _models(args)
@@ -123,6 +136,7 @@ def run(args: argparse.Namespace) -> int:
             jobs=args.jobs,
             hidden=args.hidden,
             traces=given,
+            noise=noise,
         )
         path = clf.save(out / "guidance.json")
         if given is None:  # what recorded the sessions (logs from elsewhere carry no such record)

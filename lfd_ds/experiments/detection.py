@@ -56,6 +56,9 @@ __all__ = [
     "TRAIN_SEEDS",
     "EVAL_SEEDS",
     "roc_curve",
+    "noisier",
+    "noise_range",
+    "NOISE_AUGMENT",
     "recording_controller",
     "recording_record",
 ]
@@ -73,6 +76,12 @@ RECORDING_TASK_FIT = {"fit_angle": 25.0, "window": 0.25, "evidence": 0.2}
 #: Seeds of the training data and of the evaluation (no campaign reports them).
 TRAIN_SEEDS = (100, 101)
 EVAL_SEEDS = (200, 201)
+#: ``lfd-ds classifier train --noise LOW HIGH``'s suggestion (N per axis): every second session in
+#: the canonical order also seen through a noisier sensor (:func:`noisier`). Measured, not used for
+#: the shipped file (docs/learned-detection.md, "A noisier sensor in training"): trained so, the
+#: learned gate detected noisy hands sooner but let 1 Hz wobbles through, 286 of 320 runs against
+#: 291 on fresh seeds 90-94.
+NOISE_AUGMENT = (0.5, 3.0)
 #: The family whose detection delay the trade-off curve reports.
 WEAK_FAMILY = "people: weak"
 #: Operating points of the trade-off curve: the gate's confirmation times (s), the tank's triggers (J).
@@ -240,11 +249,14 @@ def train_classifier(
     random_state: int = 0,
     stride: int = 4,
     traces: Sequence[dict] | None = None,
+    noise: tuple[float, float] | None = None,
 ) -> tuple[GuidanceClassifier, dict, list[dict]]:
     """Generate the training traces (or take ``traces``, e.g. :func:`load_logs`) and fit the
     classifier; returns it, a training report and the traces (every ``stride``-th tick is a
     training window). Traces of the ``held_out`` families and of :data:`UNTRAINED_FAMILIES` are
-    left out either way."""
+    left out either way. With ``noise`` (N per axis, e.g. :data:`NOISE_AUGMENT`; off by default, as
+    for the shipped file) every second trace in the canonical order is trained on through a
+    noisier sensor (:func:`noisier`; the returned traces are the recorded ones)."""
     t0 = time.perf_counter()
     skip = set(held_out) | set(UNTRAINED_FAMILIES)
     if traces is None:
@@ -263,7 +275,7 @@ def train_classifier(
             )
     traces = canonical_order(traces)
     t1 = time.perf_counter()
-    X, y, _ = build_dataset(traces, tank, stride=stride)
+    X, y, _ = build_dataset(noisier(traces, noise, random_state), tank, stride=stride)
     clf = GuidanceClassifier(hidden=hidden, random_state=random_state).fit(X, y)
     t2 = time.perf_counter()
     acc = float(np.mean(clf.predict(X) == y))
@@ -280,8 +292,50 @@ def train_classifier(
         "features": list(clf._columns_names()),
         "tank": dict(tank),
     }
+    if noise is not None and noise_range(noise)[1] > 0.0:
+        clf.training_["noise_augment"] = list(noise_range(noise))
     # the timings go to the report, not into the file: the same data give the same file
     return clf, {**clf.training_, "data_s": round(t1 - t0, 2), "fit_s": round(t2 - t1, 2)}, traces
+
+
+def noise_range(noise) -> tuple[float, float]:
+    """``noise`` as ``(low, high)`` floats, checked: two finite numbers with ``0 <= low <= high`` (N)."""
+    try:
+        lo, hi = (float(a) for a in noise)
+    except (TypeError, ValueError):
+        raise ConfigError(f"noise: expected two numbers low, high (N), found {noise!r}") from None
+    if not (math.isfinite(lo) and math.isfinite(hi) and 0.0 <= lo <= hi):
+        raise ConfigError(f"noise: expected 0 <= low <= high (N), found {noise!r}")
+    return lo, hi
+
+
+def noisier(traces: Sequence[dict], noise: tuple[float, float] | None, random_state: int = 0) -> list[dict]:
+    """``traces`` with every second one (odd positions) seen through a noisier sensor: white noise
+    of standard deviation ``sigma ~ U(noise)`` (N per axis; one draw per trace) added to its force,
+    its label, velocity and everything else unchanged. ``None`` or ``(0, 0)``: the traces as given.
+
+    Deterministic: the draws come from ``numpy.random.default_rng(random_state)`` in the order of
+    ``traces`` (the canonical order when training), so the same traces give the same data. Only
+    the force is changed: a session recorded with that noise would also move a little differently,
+    by what the noise does through the open admittance (M 6 kg, D 60 N s/m: white noise of sigma
+    per axis at 125 Hz gives a velocity noise of about ``sigma sqrt(dt / (2 M D))``, 7 mm/s for
+    2 N), which the clean velocity leaves out.
+    """
+    if noise is None:
+        return list(traces)
+    lo, hi = noise_range(noise)
+    if hi == 0.0:
+        return list(traces)
+    rng = np.random.default_rng(random_state)
+    out = []
+    for i, tr in enumerate(traces):
+        if i % 2 == 0:
+            out.append(tr)
+            continue
+        sigma = rng.uniform(lo, hi)
+        f = np.asarray(tr["force"], dtype=float)
+        out.append({**tr, "force": (f + rng.normal(0.0, sigma, f.shape)).astype(np.float32)})
+    return out
 
 
 def _kind(trace: dict) -> str:
