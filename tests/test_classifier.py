@@ -151,9 +151,9 @@ def test_file_round_trip_and_tampering(fitted, tmp_path):
 )
 def test_h_eff_stays_in_the_unit_interval_under_any_input(fitted, forces, speeds):
     clf = fitted[0]
-    for leaky in (False, True):
+    for leaky, unlatch in ((False, 0.0), (True, 0.0), (False, 0.05)):
         det = LearnedDetector(GuidanceDetector(dt=DT, dim=3, **TANK), clf, confirm_time=0.05,
-                              leaky_confirm=leaky)
+                              leaky_confirm=leaky, unlatch_time=unlatch)
         for f in forces:
             det.set_motion([speeds, 0.0, 0.0])
             h = det.step(f)
@@ -161,7 +161,8 @@ def test_h_eff_stays_in_the_unit_interval_under_any_input(fitted, forces, speeds
             assert math.isfinite(det.p)
 
 
-def _gate(g, target, held, outside, low, p, supported=True, quiet=0.0, confirm=0.0, close=0.0, leaky=False):
+def _gate(g, target, held, outside, low, p, supported=True, quiet=0.0, confirm=0.0, close=0.0, leaky=False,
+          unlatch=0.0):
     return gate_step(
         g,
         target,
@@ -181,6 +182,7 @@ def _gate(g, target, held, outside, low, p, supported=True, quiet=0.0, confirm=0
         latch=2 * DT,
         close=close,
         leaky=leaky,
+        unlatch=unlatch,
     )
 
 
@@ -212,6 +214,45 @@ def test_the_gate_has_hysteresis_confirmation_and_a_latch():
     assert st[3] == 0.0 and st[1] == 1.0  # re-armed by a rest
     with pytest.raises(ConfigError):
         LearnedDetector(GuidanceDetector(dt=DT, dim=3, **TANK), GuidanceClassifier(), p_on=0.3, p_off=0.5)
+
+
+def _latched(unlatch):
+    st = (1.0, 1.0, 1.0, 0.0, 0.0)
+    for _ in range(2):                                   # two ticks outside the support: rejected
+        st = _gate(*st, 0.9, supported=False, unlatch=unlatch)
+    assert st[1] == 0.0 and st[3] >= 2 * DT - 1e-12
+    return st
+
+
+def test_a_rejected_contact_back_in_the_support_and_sure_for_unlatch_time_is_judged_again():
+    """The hesitant person of seed 1 left the support for 0.1 s against the holding robot and never
+    let go fully between bursts (1.6 N): without ``unlatch`` the gate stayed shut for the 7 s they
+    pushed on. With it, ``unlatch`` seconds of sure, supported windows in a row re-arm the contact,
+    and the confirmation starts from zero (fails with ``unlatch=0``)."""
+    n, c = 25, 3 * DT                                    # unlatch 0.2 s = 25 ticks; confirm 3 ticks
+    for unlatch, opens in ((0.0, False), (n * DT, True)):
+        st = _latched(unlatch)
+        for k in range(n - 1):
+            st = _gate(*st, 0.9, confirm=c, unlatch=unlatch)
+            assert st[1] == 0.0 and st[3] >= 2 * DT - 1e-12, k          # still rejected
+        st = _gate(*st, 0.9, confirm=c, unlatch=unlatch)
+        assert (st[3] == 0.0) == opens                   # the last sure tick re-arms ...
+        assert st[1] == 0.0 and st[2] <= DT + 1e-12      # ... and the confirmation starts from zero
+        st = _gate(*_gate(*st, 0.9, confirm=c, unlatch=unlatch), 0.9, confirm=c, unlatch=unlatch)
+        assert (st[1] == 1.0) == opens                   # open after the confirmation
+    # one doubtful or unsupported window restarts the count; the force off for rearm re-arms anyway
+    for bad in ({"p": 0.5}, {"p": 0.9, "supported": False}):
+        st = _latched(n * DT)
+        for _ in range(n - 1):
+            st = _gate(*st, 0.9, unlatch=n * DT)
+        st = _gate(*st[:5], **{"supported": True, **bad}, unlatch=n * DT)
+        assert st[3] == pytest.approx(2 * DT, abs=1e-12) and st[1] == 0.0
+        st = _gate(*st, 0.9, unlatch=n * DT)
+        assert st[3] > 2 * DT and st[1] == 0.0           # counting again from one tick
+    st = _gate(*_latched(n * DT), 0.9, quiet=0.61, unlatch=n * DT)
+    assert st[3] == 0.0 and st[1] == 1.0
+    with pytest.raises(ConfigError, match="unlatch_time"):
+        LearnedDetector(GuidanceDetector(dt=DT, dim=3, **TANK), GuidanceClassifier(), unlatch_time=-1.0)
 
 
 def test_the_gate_closes_only_after_close_time_but_a_latch_closes_it_at_once():

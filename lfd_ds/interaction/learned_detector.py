@@ -28,7 +28,14 @@ it is and multiplies its interaction ratio by a gate ``g`` in [0, 1] that a
 * a contact whose features leave the *support* of the guidance seen in training for ``latch_time``
   (for example a force that keeps rising for longer than any person's did, or swings straight
   back) is rejected until the force has been off for ``rearm_time``: the classifier is not asked
-  about what it has never seen (see ``support_margin`` of the classifier);
+  about what it has never seen (see ``support_margin`` of the classifier). With ``unlatch_time``
+  (opt-in; off in ``proposed-learned``) it is also judged again once it has been back inside the
+  support with ``p >= p_on`` for that long in a row. Why: a hesitant person who pushed in bursts
+  against the holding robot left the support for 0.1 s and never let go fully between bursts
+  (1.6 N), so the gate stayed shut for the 7 s they pushed on and they gave up 137 mm short
+  (seed 1 of ``people-hesitant``). Why it is off: a 0.2 Hz wobble comes back inside the support,
+  sure of a guidance, as long; with 0.6 s the robot followed two of five such wobbles on fresh
+  seeds 90-94 by 36-39 mm (docs/learned-detection.md, "Re-judging a rejected contact");
 * ``g`` follows its target through first-order lags (``rise_time`` up, ``fall_time`` down), so it
   is continuous and a single odd tick cannot open or close it;
 * ``h_eff = h * g`` is what the admittance gets (eq. 3 with ``h_eff`` for ``h``), and what the task
@@ -94,6 +101,7 @@ def gate_step(
     latch: float = 0.1,
     close: float = 0.0,
     leaky: bool = False,
+    unlatch: float = 0.0,
 ) -> tuple[float, float, float, float, float]:
     """One step of the gate (pure): returns ``(g, target, held, outside, low)``.
 
@@ -108,12 +116,19 @@ def gate_step(
     (``supported`` False while the force is on, ``quiet == 0``; s). Once it reaches ``latch`` the
     contact is rejected (``p`` taken as 0, the target closed at once, whatever ``close``) until
     the force has been off for ``rearm`` seconds (``quiet``, s); a shorter excursion (a residual
-    spike) is forgotten.
+    spike) is forgotten. With ``unlatch > 0`` a rejected contact is also judged again once it has
+    been back inside the support with ``p >= p_on`` for ``unlatch`` seconds in a row (counted in
+    ``outside`` beyond ``latch``: ``outside - latch`` is that time while rejected); the
+    confirmation then starts from zero.
     """
     if quiet >= rearm:
         outside = 0.0
     elif outside < latch:
         outside = outside + dt if (not supported and quiet == 0.0) else 0.0
+    elif unlatch > 0.0:               # rejected: back in the support and sure of a guidance?
+        outside = outside + dt if (supported and p >= p_on and quiet == 0.0) else latch
+        if outside >= latch + unlatch - 1e-12:
+            outside = 0.0
     latched = outside >= latch - 1e-12
     if latched:
         p = 0.0
@@ -151,6 +166,7 @@ def replay_gate(
     latch_time: float = 0.1,
     close_time: float = 0.0,
     leaky_confirm: bool = False,
+    unlatch_time: float = 0.0,
 ) -> np.ndarray:
     """``h_eff`` of a :class:`LearnedDetector` replayed from the tank's ``h``, the classifier's ``p``
     and support test, and the features' quiet time of every tick (the same :func:`gate_step`)."""
@@ -179,6 +195,7 @@ def replay_gate(
             latch=latch_time,
             close=close_time,
             leaky=leaky_confirm,
+            unlatch=unlatch_time,
         )
         out[k] = h[k] * g
     return out
@@ -206,6 +223,10 @@ class LearnedDetector(WrappedDetector):
     leaky_confirm : bool, default False
         Count the confirmation up and down (:func:`gate_step` ``leaky``) instead of restarting it
         at every tick with ``p < p_on``.
+    unlatch_time : float, default 0
+        A rejected contact that has been back inside the support with ``p >= p_on`` for this long
+        (s) is judged again, as if the force had been off for ``rearm_time``; 0: only the force
+        being off re-arms (:func:`gate_step` ``unlatch``).
 
     Notes
     -----
@@ -229,6 +250,7 @@ class LearnedDetector(WrappedDetector):
         latch_time: float = 0.1,
         close_time: float = 0.0,
         leaky_confirm: bool = False,
+        unlatch_time: float = 0.0,
     ):
         if not isinstance(tank, GuidanceDetector):
             raise ConfigError(f"tank: expected a GuidanceDetector, found {type(tank).__name__}")
@@ -246,6 +268,7 @@ class LearnedDetector(WrappedDetector):
             ("rearm_time", rearm_time),
             ("latch_time", latch_time),
             ("close_time", close_time),
+            ("unlatch_time", unlatch_time),
         ):
             if not (math.isfinite(v) and v >= 0):
                 raise ConfigError(f"{name}: expected a time >= 0 (s), found {v!r}")
@@ -256,6 +279,7 @@ class LearnedDetector(WrappedDetector):
         self.rearm_time = float(rearm_time)
         self.latch_time = float(latch_time)
         self.close_time = float(close_time)
+        self.unlatch_time = float(unlatch_time)
         self.tank = self._inner = tank
         self.classifier = classifier
         self.p_on, self.p_off = float(p_on), float(p_off)
@@ -308,6 +332,7 @@ class LearnedDetector(WrappedDetector):
             latch=self.latch_time,
             close=self.close_time,
             leaky=self.leaky_confirm,
+            unlatch=self.unlatch_time,
         )
         self._h = h * self.g
         return self._h
