@@ -625,3 +625,93 @@ def test_classifier_train_refuses_a_bad_noise_range_before_simulating(tmp_path, 
     err = capsys.readouterr().err.strip()
     assert "noise: expected 0 <= low <= high (N)" in err and err.count("\n") == 0
     assert not (tmp_path / "guidance.json").exists()
+
+
+def test_the_smooth_slew_of_a_hands_ramp_hardly_moves_with_the_sensor_noise():
+    """``slew`` differences the raw samples, so its value on a hand's ramp is mostly the sensor's
+    noise; ``slew_smooth`` differences the 50 ms low-passed force, and the ramp sets it."""
+    raw, smooth = [], []
+    for sigma in (0.1, 0.5, 2.0):
+        X = _features(_push(force=12.0) + np.random.default_rng(9).normal(0, sigma, (600, 3)))
+        raw.append(X[140, 4])
+        smooth.append(X[140, 18])
+    assert max(raw) - min(raw) > 2.0 and max(smooth) - min(smooth) < 1.0, (raw, smooth)
+
+
+def test_a_noise_robust_classifier_keeps_a_noisier_hand_a_hand():
+    """Trained at 0.3 N of noise beside vibrations and wobbles, the classifier on the default
+    features doubts a push seen through 1 N of noise on a quarter of its windows; on
+    ``NOISE_ROBUST_FEATURES`` it hardly does (fails with the default features)."""
+    from lfd_ds.interaction.classifier import NOISE_ROBUST_FEATURES
+
+    rng = np.random.default_rng(3)
+    traces = []
+    t = np.arange(600) * DT
+    for seed in (100, 101, 102, 103):
+        for name, F, c in (
+            ("push", _push(force=rng.uniform(8, 18)), np.arange(600) >= 100),
+            ("vibration", np.stack([6 * np.sin(2 * np.pi * rng.uniform(6, 12) * t)] + [np.zeros(600)] * 2, 1),
+             np.zeros(600, bool)),
+            ("wobble", _wobble(amp=rng.uniform(6, 10), hz=1.2), np.zeros(600, bool)),
+        ):
+            V = np.zeros((600, 3))
+            if name == "push":
+                V[150:, 0] = 0.1                             # the robot yields to the hand
+            traces.append(_trace(name, F + rng.normal(0, 0.3, F.shape), c, seed, V))
+    V = np.zeros((600, 3))
+    V[150:, 0] = 0.1
+    push = _features(_push(force=12.0) + np.random.default_rng(9).normal(0, 1.0, (600, 3)), V)
+    doubtful = {}
+    for name, feats in (("default", None), ("noise-robust", NOISE_ROBUST_FEATURES)):
+        clf = train_classifier(traces=traces, held_out=(), tank=TANK, hidden=4, features=feats)[0]
+        doubtful[name] = float(np.mean(clf.predict_proba(push)[150:, 1] < 0.7))
+    assert clf.training_["features"] == list(NOISE_ROBUST_FEATURES)
+    assert doubtful["default"] > 0.2 and doubtful["noise-robust"] < 0.05, doubtful
+
+
+def test_a_file_written_before_newer_features_still_loads_and_other_lists_are_refused(fitted, tmp_path):
+    import hashlib
+
+    from lfd_ds.interaction.classifier import _canonical
+    from lfd_ds.interaction.features import FEATURE_NAMES
+
+    clf, X, y = fitted
+    doc = clf.to_dict()
+
+    def write(name, names, features=None):
+        d = dict(doc, feature_names=names)
+        if features is not None:
+            d["hyperparameters"] = dict(d["hyperparameters"], features=list(features))
+        d["sha256"] = hashlib.sha256(_canonical(d)).hexdigest()
+        (tmp_path / name).write_text(json.dumps(d))
+        return tmp_path / name
+
+    old = load_classifier(write("old.json", list(FEATURE_NAMES[:18])))   # before the smooth slew
+    np.testing.assert_allclose(old.predict_proba(X[:50]), clf.predict_proba(X[:50]), rtol=0, atol=1e-12)
+    with pytest.raises(ModelFileError, match="first part"):
+        load_classifier(write("order.json", list(reversed(FEATURE_NAMES))))
+    with pytest.raises(ModelFileError, match="first part"):
+        load_classifier(write("other.json", ["force_slow", "something else"]))
+    uses_new = ("slew_smooth",) + tuple(clf._columns_names()[1:])
+    with pytest.raises(ModelFileError, match="beyond"):
+        load_classifier(write("beyond.json", list(FEATURE_NAMES[:18]), features=uses_new))
+
+
+def test_feature_sets_by_name_and_by_list():
+    from lfd_ds.experiments.detection import feature_set
+    from lfd_ds.interaction.classifier import FORCE_SHAPE_FEATURES, NOISE_ROBUST_FEATURES
+
+    assert feature_set("force-shape") == FORCE_SHAPE_FEATURES
+    assert feature_set("noise-robust") == NOISE_ROBUST_FEATURES
+    assert "slew" not in NOISE_ROBUST_FEATURES and len(NOISE_ROBUST_FEATURES) == len(FORCE_SHAPE_FEATURES)
+    assert feature_set(" force_slow, slew_smooth ") == ("force_slow", "slew_smooth")
+    for bad in ("", "nonsense", "force_slow,force_slow", "force_slow,,what"):
+        with pytest.raises(ConfigError, match="features"):
+            feature_set(bad)
+
+
+def test_classifier_train_refuses_unknown_features_before_simulating(tmp_path, capsys):
+    assert main(["classifier", "train", "--out", str(tmp_path), "--features", "slew,no_such"]) == 1
+    err = capsys.readouterr().err.strip()
+    assert "features: expected one of ['force-shape', 'noise-robust']" in err and err.count("\n") == 0
+    assert not (tmp_path / "guidance.json").exists()

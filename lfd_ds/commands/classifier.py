@@ -17,6 +17,7 @@ from lfd_ds.experiments.detection import (
     NOISE_AUGMENT,
     TRAIN_SEEDS,
     evaluate_classifier,
+    feature_set,
     force_scenarios,
     generate_traces,
     load_logs,
@@ -29,7 +30,7 @@ from lfd_ds.experiments.detection import (
 from lfd_ds.experiments.probing import probe_study
 from lfd_ds.experiments.report.detection import probe_markdown, write_evaluation
 from lfd_ds.experiments.training import ensure_models
-from lfd_ds.interaction.classifier import load_classifier
+from lfd_ds.interaction.classifier import FORCE_SHAPE_FEATURES, load_classifier
 from lfd_ds.robots.reach import check_reachable
 
 SUMMARY = "train, evaluate or probe the learned guidance classifier (two-class: a person guides, or not)"
@@ -78,6 +79,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "docs/learned-detection.md, 'A noisier sensor in training')",
     )
     t.add_argument(
+        "--features",
+        default="force-shape",
+        metavar="SET",
+        help="the classifier's features: force-shape (default, as the shipped classifier), "
+        "noise-robust (the slew of the 50 ms low-passed force instead of the raw samples': "
+        "docs/learned-detection.md, 'The sensor's noise in the features'), or names from "
+        "lfd_ds.interaction.features separated by commas",
+    )
+    t.add_argument(
         "--from-logs",
         metavar="DIR",
         help="fit on labelled wrench logs (npz with t, force, contact) instead of simulating",
@@ -124,6 +134,7 @@ def run(args: argparse.Namespace) -> int:
         return 0
     if args.action == "train":
         noise = None if args.noise is None else noise_range(args.noise)   # refused before simulating
+        features = feature_set(args.features)                             # so is an unknown feature
         t0 = time.perf_counter()
         given = load_logs(args.from_logs) if args.from_logs else None
         models = "" if given is not None else _models(args)
@@ -137,6 +148,7 @@ def run(args: argparse.Namespace) -> int:
             hidden=args.hidden,
             traces=given,
             noise=noise,
+            features=None if features == FORCE_SHAPE_FEATURES else features,
         )
         path = clf.save(out / "guidance.json")
         if given is None:  # what recorded the sessions (logs from elsewhere carry no such record)

@@ -32,9 +32,9 @@ from lfd_ds.experiments.report.metrics import contact_mask
 from lfd_ds.experiments.scenarios import Scenario
 from lfd_ds.experiments.session import run_trial
 from lfd_ds.experiments.trial import draw_trial
-from lfd_ds.interaction.classifier import GuidanceClassifier
+from lfd_ds.interaction.classifier import FEATURE_SETS, GuidanceClassifier
 from lfd_ds.interaction.detector import GuidanceDetector
-from lfd_ds.interaction.features import N_FEATURES, GuidanceFeatures
+from lfd_ds.interaction.features import FEATURE_NAMES, N_FEATURES, GuidanceFeatures
 from lfd_ds.interaction.learned_detector import replay_gate
 
 __all__ = [
@@ -58,6 +58,7 @@ __all__ = [
     "roc_curve",
     "noisier",
     "noise_range",
+    "feature_set",
     "NOISE_AUGMENT",
     "recording_controller",
     "recording_record",
@@ -250,13 +251,17 @@ def train_classifier(
     stride: int = 4,
     traces: Sequence[dict] | None = None,
     noise: tuple[float, float] | None = None,
+    features: Sequence[str] | None = None,
 ) -> tuple[GuidanceClassifier, dict, list[dict]]:
     """Generate the training traces (or take ``traces``, e.g. :func:`load_logs`) and fit the
     classifier; returns it, a training report and the traces (every ``stride``-th tick is a
     training window). Traces of the ``held_out`` families and of :data:`UNTRAINED_FAMILIES` are
     left out either way. With ``noise`` (N per axis, e.g. :data:`NOISE_AUGMENT`; off by default, as
     for the shipped file) every second trace in the canonical order is trained on through a
-    noisier sensor (:func:`noisier`; the returned traces are the recorded ones)."""
+    noisier sensor (:func:`noisier`; the returned traces are the recorded ones). ``features``: the
+    classifier's features by name (default its own,
+    :data:`~lfd_ds.interaction.classifier.FORCE_SHAPE_FEATURES`; e.g.
+    :data:`~lfd_ds.interaction.classifier.NOISE_ROBUST_FEATURES`)."""
     t0 = time.perf_counter()
     skip = set(held_out) | set(UNTRAINED_FAMILIES)
     if traces is None:
@@ -276,7 +281,8 @@ def train_classifier(
     traces = canonical_order(traces)
     t1 = time.perf_counter()
     X, y, _ = build_dataset(noisier(traces, noise, random_state), tank, stride=stride)
-    clf = GuidanceClassifier(hidden=hidden, random_state=random_state).fit(X, y)
+    clf = GuidanceClassifier(hidden=hidden, random_state=random_state,
+                             features=None if features is None else tuple(features)).fit(X, y)
     t2 = time.perf_counter()
     acc = float(np.mean(clf.predict(X) == y))
     clf.training_ = {
@@ -307,6 +313,25 @@ def noise_range(noise) -> tuple[float, float]:
     if not (math.isfinite(lo) and math.isfinite(hi) and 0.0 <= lo <= hi):
         raise ConfigError(f"noise: expected 0 <= low <= high (N), found {noise!r}")
     return lo, hi
+
+
+def feature_set(spec: str) -> tuple[str, ...]:
+    """The classifier features ``lfd-ds classifier train --features`` names: a set of
+    :data:`~lfd_ds.interaction.classifier.FEATURE_SETS` (``force-shape``, ``noise-robust``) or
+    feature names separated by commas, checked against
+    :data:`~lfd_ds.interaction.features.FEATURE_NAMES`."""
+    if not isinstance(spec, str):
+        raise ConfigError(f"features: expected a feature set or names separated by commas, found {spec!r}")
+    if spec.strip() in FEATURE_SETS:
+        return tuple(FEATURE_SETS[spec.strip()])
+    names = tuple(n.strip() for n in spec.split(",") if n.strip())
+    unknown = [n for n in names if n not in FEATURE_NAMES]
+    if not names or unknown or len(set(names)) != len(names):
+        raise ConfigError(
+            f"features: expected one of {sorted(FEATURE_SETS)} or distinct names among "
+            f"{list(FEATURE_NAMES)}, found {spec!r}"
+        )
+    return names
 
 
 def noisier(traces: Sequence[dict], noise: tuple[float, float] | None, random_state: int = 0) -> list[dict]:

@@ -11,8 +11,9 @@ File format ``lfd_ds.classifier`` version 1 (JSON, no pickle): ``format``, ``ver
 ``support`` (``low``, ``high``; ``null`` for unbounded),
 ``layers`` (a list of ``{"W": [[...]], "b": [...]}``), ``training`` (what it was trained on, its
 scores), and ``sha256`` over the canonical JSON of the rest. :func:`load_classifier` refuses a file
-that is missing, not JSON, of another format or version, for other features, with malformed arrays,
-or whose hash does not match (edited or corrupted). Writes are atomic.
+that is missing, not JSON, of another format or version, for other features (a file written before
+newer features were appended lists a first part of today's names and still loads), with malformed
+arrays, or whose hash does not match (edited or corrupted). Writes are atomic.
 
 References
 ----------
@@ -38,12 +39,13 @@ from lfd_ds.errors import ConfigError, DataError, ModelFileError
 from lfd_ds.interaction.features import FEATURE_NAMES, N_FEATURES
 
 __all__ = ["GuidanceClassifier", "load_classifier", "FORMAT_NAME", "FORMAT_VERSION", "FORCE_SHAPE_FEATURES",
-           "SHAPE_FEATURES"]
+           "NOISE_ROBUST_FEATURES", "FEATURE_SETS", "SHAPE_FEATURES"]
 
 #: The features whose range the support test bounds: the force's *shape*. Its intensity and its
 #: duration (how hard, how long: force, slew, energy, power, persistence, level) are left unbounded,
 #: because a stronger or longer push than any seen is still a push.
-SHAPE_FEATURES = ("consistency", "agreement", "slew_ratio", "rise", "reversals", "peak_ratio", "rising_age")
+SHAPE_FEATURES = ("consistency", "agreement", "slew_ratio", "rise", "reversals", "peak_ratio", "rising_age",
+                  "slew_smooth_ratio")
 #: The default features: the shape of the force only. The tank's own state (h, energy, power) is
 #: left out so that one classifier serves any tank (``lfd-ds tune`` chooses the tank and the
 #: threshold together), and the robot's motion is left out because the training sessions were run
@@ -64,6 +66,16 @@ FORCE_SHAPE_FEATURES = (
     "peak_ratio",
     "rising_age",
 )
+#: :data:`FORCE_SHAPE_FEATURES` with the slew of the 50 ms low-passed force instead of the raw
+#: samples' (``slew_smooth``, ``slew_smooth_ratio`` in the place of ``slew``, ``slew_ratio``), which
+#: a hand's ramp, not the sensor's white noise, sets (:mod:`lfd_ds.interaction.features`); opt-in,
+#: ``lfd-ds classifier train --features noise-robust`` (docs/learned-detection.md, "The sensor's
+#: noise in the features", says what it costs and why the shipped file keeps the raw slew).
+NOISE_ROBUST_FEATURES = tuple(
+    {"slew": "slew_smooth", "slew_ratio": "slew_smooth_ratio"}.get(n, n) for n in FORCE_SHAPE_FEATURES
+)
+#: The named feature sets of ``lfd-ds classifier train --features``.
+FEATURE_SETS = {"force-shape": FORCE_SHAPE_FEATURES, "noise-robust": NOISE_ROBUST_FEATURES}
 
 FORMAT_NAME = "lfd_ds.classifier"
 FORMAT_VERSION = 1
@@ -338,9 +350,12 @@ def load_classifier(path: str | os.PathLike) -> GuidanceClassifier:
     stored = content.get("sha256")
     if not isinstance(stored, str) or stored != hashlib.sha256(_canonical(content)).hexdigest():
         raise ModelFileError(f"{where}: content hash mismatch: the file was edited or corrupted")
-    if content.get("feature_names") != list(FEATURE_NAMES):
+    names = content.get("feature_names")
+    # features are only ever appended (a definition never changes under its name), so a file
+    # written before the newest ones lists a prefix of today's names, and its columns still hold
+    if not (isinstance(names, list) and names and names == list(FEATURE_NAMES[: len(names)])):
         raise ModelFileError(
-            f"{where}: expected the features {list(FEATURE_NAMES)}, found {content.get('feature_names')}"
+            f"{where}: expected the features {list(FEATURE_NAMES)} or a first part of them, found {names}"
         )
     try:
         params = content["hyperparameters"]
@@ -351,6 +366,8 @@ def load_classifier(path: str | os.PathLike) -> GuidanceClassifier:
             support_margin=params.get("support_margin"),
         )
         cols = clf._columns()
+        if max(cols) >= len(names):
+            raise ConfigError(f"features {list(clf._columns_names())} beyond the file's feature_names")
         sup = content["support"]
         support = np.array(
             [

@@ -41,7 +41,26 @@ needs for it (:mod:`lfd_ds.interaction.classifier`):
 17    ``rising_age``             seconds the force has kept rising (``|F_f|`` above the level band of
                                  ``flat_age``; capped 3 s): a hand reaches its level within a few
                                  tenths of a second, a slow wobble keeps rising for a quarter period
+18    ``slew_smooth``            ``log(1 + |dF_f/dt|)`` low-passed over 0.2 s: ``slew`` of the force
+                                 low-passed over 50 ms instead of the raw samples (N/s)
+19    ``slew_smooth_ratio``      ``slew_smooth``'s rate over ``|F_f| + 1 N``
 ====  =========================  ==================================================================
+
+``slew`` and ``slew_ratio`` difference the raw samples, so at rest and under a steady push they
+measure the sensor's white noise more than the hand: about ``sqrt(6) sigma / dt``, 150 N/s at
+the session's 0.5 N per axis and 125 Hz, against the 50-100 N/s of a hand's ramp. A classifier
+that uses them has learned the noise of the sensor it was trained with: the shipped one, trained
+at 0.5 N, is slower to detect a person at 0.25 N or at 1.5-3 N of noise than at 0.5-1 N
+(docs/learned-detection.md, "The sensor's noise in the features"). ``slew_smooth`` differences
+``F_f`` instead, whose per-tick change has about ``a sqrt(2 / (2 - a)) / sqrt(2)``, 0.11, of the
+raw change's white noise (``a`` the 50 ms filter's gain per tick), so a hand's ramp stands above
+it up to about 2 N of noise; a ramp keeps its slope through a 50 ms lag, so shoves and hands still
+differ. On a 12 N push ramped over 0.25 s (tests/test_classifier.py) the log of the ramp's slew
+is 3.4-4.3 for 0.1-2 N of noise with ``slew_smooth`` and 3.8-6.3 with ``slew``; under the steady
+hold after it, where only the noise changes the force, both grow with the noise alike (by 0.7 per
+doubling), ``slew_smooth`` from a level 2.0-2.3 lower. :data:`~lfd_ds.interaction.classifier.NOISE_ROBUST_FEATURES` uses the two instead of
+``slew`` and ``slew_ratio``. A feature's definition never changes under
+its name: new ones are appended, and a classifier file lists the names it was computed with.
 
 All filters are causal first-order low-passes (``a = 1 - exp(-dt / tau)``), so a feature at tick k
 uses samples up to k only, and updating costs a few microseconds.
@@ -73,6 +92,8 @@ FEATURE_NAMES = (
     "flat_age",
     "peak_ratio",
     "rising_age",
+    "slew_smooth",
+    "slew_smooth_ratio",
 )
 N_FEATURES = len(FEATURE_NAMES)
 _TAUS = {
@@ -124,6 +145,8 @@ class GuidanceFeatures:
         self._nf = 0.0
         self._prev = [0.0] * d
         self._slew = 0.0
+        self._prev_f = [0.0] * d
+        self._slew_f = 0.0
         self._v = [0.0] * d
         self._fv = 0.0
         self._p = 0.0
@@ -153,11 +176,14 @@ class GuidanceFeatures:
         af, as_, asl, av, ac, ap = al["fast"], al["slow"], al["slew"], al["vel"], al["coupling"], al["power"]
         dt = self.dt
         am = al["mid"]
-        ff, fs, fm, v, prev = self._ff, self._fs, self._fm, self._v, self._prev
-        nF = dF = fmn = 0.0
+        ff, fs, fm, v, prev, prev_f = self._ff, self._fs, self._fm, self._v, self._prev, self._prev_f
+        nF = dF = dFf = fmn = 0.0
         for i in range(self.dim):
             f = force[i]
             ff[i] += af * (f - ff[i])
+            d = ff[i] - prev_f[i]
+            dFf += d * d
+            prev_f[i] = ff[i]
             fs[i] += as_ * (f - fs[i])
             fm[i] += am * (f - fm[i])
             fmn += fm[i] * fm[i]
@@ -169,6 +195,7 @@ class GuidanceFeatures:
         nF = math.sqrt(nF)
         self._nf += as_ * (nF - self._nf)
         self._slew += asl * (math.sqrt(dF) / dt - self._slew)
+        self._slew_f += asl * (math.sqrt(dFf) / dt - self._slew_f)
         ffn = fsn = vn = fv = fa = 0.0
         for i in range(self.dim):
             ffn += ff[i] * ff[i]
@@ -241,4 +268,6 @@ class GuidanceFeatures:
         vals[15] = min(self._flat, PERSIST_MAX)
         vals[16] = ffn / self._peak if self._peak > 1e-9 else 0.0
         vals[17] = min(self._rising, PERSIST_MAX)
+        vals[18] = math.log1p(self._slew_f)
+        vals[19] = self._slew_f / (ffn + 1.0)
         return vals
