@@ -589,10 +589,16 @@ def test_noisier_refuses_a_bad_range(bad):
         noisier([_trace("a", _push(T=50), np.ones(50, bool), 0)] * 2, bad)
 
 
-def test_a_noisy_hand_stays_a_hand_once_trained_through_a_noisier_sensor():
-    """Trained on clean pushes beside vibrations and wobbles, the classifier takes a push seen
-    through 2.5 N of sensor noise for a disturbance on about half its windows; with every second
-    training session seen through a noisier sensor it does not (fails with ``noise=None``)."""
+def _yielding():
+    """The robot's velocity while it yields to a hand from tick 150 on."""
+    V = np.zeros((600, 3))
+    V[150:, 0] = 0.1
+    return V
+
+
+def _hands_and_cables(noise=0.3):
+    """Synthetic training traces: pushes the robot yields to, vibrations and 1.2 Hz wobbles, seen
+    through ``noise`` N of sensor noise, four seeds."""
     rng = np.random.default_rng(3)
     traces = []
     t = np.arange(600) * DT
@@ -603,13 +609,17 @@ def test_a_noisy_hand_stays_a_hand_once_trained_through_a_noisier_sensor():
              np.zeros(600, bool)),
             ("wobble", _wobble(amp=rng.uniform(6, 10), hz=1.2), np.zeros(600, bool)),
         ):
-            F = F + rng.normal(0, 0.3, F.shape)
-            V = np.zeros((600, 3))
-            if name == "push":
-                V[150:, 0] = 0.1                             # the robot yields to the hand
-            traces.append(_trace(name, F, c, seed, V))
-    V = np.zeros((600, 3))
-    V[150:, 0] = 0.1
+            F = F + rng.normal(0, noise, F.shape)
+            traces.append(_trace(name, F, c, seed, _yielding() if name == "push" else np.zeros((600, 3))))
+    return traces
+
+
+def test_a_noisy_hand_stays_a_hand_once_trained_through_a_noisier_sensor():
+    """Trained on clean pushes beside vibrations and wobbles, the classifier takes a push seen
+    through 2.5 N of sensor noise for a disturbance on about half its windows; with every second
+    training session seen through a noisier sensor it does not (fails with ``noise=None``)."""
+    traces = _hands_and_cables()
+    V = _yielding()
     noisy_push = _features(_push(force=12.0) + np.random.default_rng(9).normal(0, 2.5, (600, 3)), V)
     doubtful = {}
     for noise in (None, (1.0, 3.0)):
@@ -630,11 +640,13 @@ def test_classifier_train_refuses_a_bad_noise_range_before_simulating(tmp_path, 
 def test_the_smooth_slew_of_a_hands_ramp_hardly_moves_with_the_sensor_noise():
     """``slew`` differences the raw samples, so its value on a hand's ramp is mostly the sensor's
     noise; ``slew_smooth`` differences the 50 ms low-passed force, and the ramp sets it."""
+    from lfd_ds.interaction.features import FEATURE_NAMES
+
     raw, smooth = [], []
-    for sigma in (0.1, 0.5, 2.0):
+    for sigma in (0.1, 0.5, 2.0):   # tick 140: 0.07 s after the 0.25 s ramp, which the 0.2 s low-pass carries
         X = _features(_push(force=12.0) + np.random.default_rng(9).normal(0, sigma, (600, 3)))
-        raw.append(X[140, 4])
-        smooth.append(X[140, 18])
+        raw.append(X[140, FEATURE_NAMES.index("slew")])
+        smooth.append(X[140, FEATURE_NAMES.index("slew_smooth")])
     assert max(raw) - min(raw) > 2.0 and max(smooth) - min(smooth) < 1.0, (raw, smooth)
 
 
@@ -644,22 +656,8 @@ def test_a_noise_robust_classifier_keeps_a_noisier_hand_a_hand():
     ``NOISE_ROBUST_FEATURES`` it hardly does (fails with the default features)."""
     from lfd_ds.interaction.classifier import NOISE_ROBUST_FEATURES
 
-    rng = np.random.default_rng(3)
-    traces = []
-    t = np.arange(600) * DT
-    for seed in (100, 101, 102, 103):
-        for name, F, c in (
-            ("push", _push(force=rng.uniform(8, 18)), np.arange(600) >= 100),
-            ("vibration", np.stack([6 * np.sin(2 * np.pi * rng.uniform(6, 12) * t)] + [np.zeros(600)] * 2, 1),
-             np.zeros(600, bool)),
-            ("wobble", _wobble(amp=rng.uniform(6, 10), hz=1.2), np.zeros(600, bool)),
-        ):
-            V = np.zeros((600, 3))
-            if name == "push":
-                V[150:, 0] = 0.1                             # the robot yields to the hand
-            traces.append(_trace(name, F + rng.normal(0, 0.3, F.shape), c, seed, V))
-    V = np.zeros((600, 3))
-    V[150:, 0] = 0.1
+    traces = _hands_and_cables()
+    V = _yielding()
     push = _features(_push(force=12.0) + np.random.default_rng(9).normal(0, 1.0, (600, 3)), V)
     doubtful = {}
     for name, feats in (("default", None), ("noise-robust", NOISE_ROBUST_FEATURES)):

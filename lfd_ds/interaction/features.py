@@ -55,12 +55,13 @@ at 0.5 N, is slower to detect a person at 0.25 N or at 1.5-3 N of noise than at 
 ``F_f`` instead, whose per-tick change has about ``a sqrt(2 / (2 - a)) / sqrt(2)``, 0.11, of the
 raw change's white noise (``a`` the 50 ms filter's gain per tick), so a hand's ramp stands above
 it up to about 2 N of noise; a ramp keeps its slope through a 50 ms lag, so shoves and hands still
-differ. On a 12 N push ramped over 0.25 s (tests/test_classifier.py) the log of the ramp's slew
+differ. Just after a 12 N push's 0.25 s ramp (tests/test_classifier.py) the log of the slew
 is 3.4-4.3 for 0.1-2 N of noise with ``slew_smooth`` and 3.8-6.3 with ``slew``; under the steady
 hold after it, where only the noise changes the force, both grow with the noise alike (by 0.7 per
-doubling), ``slew_smooth`` from a level 2.0-2.3 lower. :data:`~lfd_ds.interaction.classifier.NOISE_ROBUST_FEATURES` uses the two instead of
-``slew`` and ``slew_ratio``. A feature's definition never changes under
-its name: new ones are appended, and a classifier file lists the names it was computed with.
+doubling), ``slew_smooth`` from a level 2.0-2.3 lower.
+:data:`~lfd_ds.interaction.classifier.NOISE_ROBUST_FEATURES` uses the two instead of ``slew`` and
+``slew_ratio``. A feature's definition never changes under its name: new ones are appended, and a
+classifier file lists the names it was computed with.
 
 All filters are causal first-order low-passes (``a = 1 - exp(-dt / tau)``), so a feature at tick k
 uses samples up to k only, and updating costs a few microseconds.
