@@ -713,3 +713,29 @@ def test_classifier_train_refuses_unknown_features_before_simulating(tmp_path, c
     err = capsys.readouterr().err.strip()
     assert "features: expected one of ['force-shape', 'noise-robust']" in err and err.count("\n") == 0
     assert not (tmp_path / "guidance.json").exists()
+
+
+@pytest.mark.parametrize("kw", [{"features": ("slew", "no_such")}, {"noise": (2.0, 1.0)}])
+def test_train_classifier_refuses_bad_arguments_before_simulating(monkeypatch, kw):
+    import lfd_ds.experiments.detection as detection
+
+    def simulate(*a, **k):
+        raise AssertionError("simulated before the arguments were checked")
+
+    monkeypatch.setattr(detection, "generate_traces", simulate)
+    with pytest.raises(ConfigError, match="features|noise"):
+        detection.train_classifier("default", "", **kw)
+
+
+def test_a_file_lists_the_feature_names_up_to_the_last_one_it_uses(fitted, tmp_path):
+    """So the default recipe writes the bytes it wrote before the noise-robust features were
+    appended (fails if every file lists all of today's names)."""
+    from lfd_ds.interaction.classifier import NOISE_ROBUST_FEATURES
+    from lfd_ds.interaction.features import FEATURE_NAMES
+
+    clf, X, y = fitted
+    assert clf.to_dict()["feature_names"] == list(FEATURE_NAMES[: FEATURE_NAMES.index("rising_age") + 1])
+    robust = GuidanceClassifier(hidden=0, features=NOISE_ROBUST_FEATURES).fit(X, y)
+    assert robust.to_dict()["feature_names"] == list(FEATURE_NAMES)
+    again = load_classifier(robust.save(tmp_path / "r.json"))
+    np.testing.assert_allclose(again.predict_proba(X[:50]), robust.predict_proba(X[:50]), rtol=0, atol=1e-12)

@@ -261,7 +261,12 @@ def train_classifier(
     noisier sensor (:func:`noisier`; the returned traces are the recorded ones). ``features``: the
     classifier's features by name (default its own,
     :data:`~lfd_ds.interaction.classifier.FORCE_SHAPE_FEATURES`; e.g.
-    :data:`~lfd_ds.interaction.classifier.NOISE_ROBUST_FEATURES`)."""
+    :data:`~lfd_ds.interaction.classifier.NOISE_ROBUST_FEATURES`). Both are checked before any
+    session is simulated."""
+    noise = None if noise is None else noise_range(noise)
+    clf = GuidanceClassifier(hidden=hidden, random_state=random_state,
+                             features=None if features is None else tuple(features))
+    clf._columns()                          # an unknown feature name is refused here, not after the data
     t0 = time.perf_counter()
     skip = set(held_out) | set(UNTRAINED_FAMILIES)
     if traces is None:
@@ -281,8 +286,7 @@ def train_classifier(
     traces = canonical_order(traces)
     t1 = time.perf_counter()
     X, y, _ = build_dataset(noisier(traces, noise, random_state), tank, stride=stride)
-    clf = GuidanceClassifier(hidden=hidden, random_state=random_state,
-                             features=None if features is None else tuple(features)).fit(X, y)
+    clf.fit(X, y)
     t2 = time.perf_counter()
     acc = float(np.mean(clf.predict(X) == y))
     clf.training_ = {
@@ -298,8 +302,8 @@ def train_classifier(
         "features": list(clf._columns_names()),
         "tank": dict(tank),
     }
-    if noise is not None and noise_range(noise)[1] > 0.0:
-        clf.training_["noise_augment"] = list(noise_range(noise))
+    if noise is not None and noise[1] > 0.0:
+        clf.training_["noise_augment"] = list(noise)
     # the timings go to the report, not into the file: the same data give the same file
     return clf, {**clf.training_, "data_s": round(t1 - t0, 2), "fit_s": round(t2 - t1, 2)}, traces
 

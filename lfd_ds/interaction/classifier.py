@@ -11,9 +11,10 @@ File format ``lfd_ds.classifier`` version 1 (JSON, no pickle): ``format``, ``ver
 ``support`` (``low``, ``high``; ``null`` for unbounded),
 ``layers`` (a list of ``{"W": [[...]], "b": [...]}``), ``training`` (what it was trained on, its
 scores), and ``sha256`` over the canonical JSON of the rest. :func:`load_classifier` refuses a file
-that is missing, not JSON, of another format or version, for other features (a file written before
-newer features were appended lists a first part of today's names and still loads), with malformed
-arrays, or whose hash does not match (edited or corrupted). Writes are atomic.
+that is missing, not JSON, of another format or version, for other features (``feature_names`` lists
+today's names up to the last one the classifier uses, so a file of the older features keeps its
+bytes when newer ones are appended, and loads), with malformed arrays, or whose hash does not match
+(edited or corrupted). Writes are atomic.
 
 References
 ----------
@@ -324,7 +325,9 @@ class GuidanceClassifier:
                 "format": FORMAT_NAME,
                 "version": FORMAT_VERSION,
                 "lfd_ds_version": __version__,
-                "feature_names": list(FEATURE_NAMES),
+                # the names up to the last one it uses: a file of features that were there before
+                # newer ones were appended stays the bytes it was (load_classifier takes a first part)
+                "feature_names": list(FEATURE_NAMES[: max(self._columns()) + 1]),
                 "hyperparameters": self.get_params(),
                 "scaler": {"mean": self.mean_, "scale": self.scale_},
                 "support": {
