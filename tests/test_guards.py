@@ -117,6 +117,28 @@ def test_zeroing_at_start_up_removes_a_constant_offset():
     assert np.abs(out[be.startup_ticks :].mean(axis=0)).max() < 0.2
 
 
+def test_the_zeroing_leaves_out_a_glitch_of_two_samples(monkeypatch):
+    """A spike the sensor chain repeats passes the spike filter (one tick cannot tell it from a
+    step); the zeroing's mean must not take it in, or it stays on as an offset that the quiet
+    tests never learn away. Without the outlier test (limits set to infinity: the plain mean)
+    two 159 N samples of 37 leave about 8 N."""
+    from lfd_ds.interaction import bias as bias_module
+
+    rng = np.random.default_rng(3)
+    F = np.tile([1.0, -2.0, 0.5], (200, 1)) + rng.normal(0, 0.5, (200, 3))
+    F[11:13, 1] -= 159.0                                 # inside the 0.3 s zeroing window
+    be, out = _run_bias(F)
+    assert be.zero_outliers == 2
+    np.testing.assert_allclose(be.bias, [1.0, -2.0, 0.5], atol=0.3)
+    assert be.noise < 1.5                                # the glitch's jumps are left out too
+    assert np.abs(out[be.startup_ticks:].mean(axis=0)).max() < 0.3
+    clean, _ = _run_bias(np.delete(F, [11, 12], axis=0))
+    assert clean.zero_outliers == 0                      # no outliers: the plain mean, as before
+    monkeypatch.setattr(bias_module, "_ZERO_OUTLIER_MIN", math.inf)
+    plain, _ = _run_bias(F)
+    assert plain.zero_outliers == 0 and plain.bias[1] < -2.0 - 7.0
+
+
 def test_a_drift_is_followed_at_the_rate_limit_and_a_push_barely_moves_it():
     t = np.arange(4000) * DT
     drift = np.stack([0.1 * t, np.zeros_like(t), np.zeros_like(t)], axis=1)

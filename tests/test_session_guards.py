@@ -3,6 +3,8 @@ that guard switched off (the paper's method elsewhere), so each test shows what 
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
@@ -74,6 +76,22 @@ def test_spike_filter_rejects_in_range_spikes(task_models):
     assert on.faults["filter_spikes"] > 100
     off = _run(task_models, sc, PROPOSED.replace(spike_filter=False), reference=False).metrics
     assert off.false_detections >= 1
+
+
+def test_a_glitch_during_the_zeroing_does_not_become_motion(task_models, monkeypatch):
+    # seed 38 of the 10 % spikes: a spike and its repeat (two samples, which the spike filter
+    # passes) fall into the 0.3 s zeroing; in its plain mean they became a 10 N offset, and the
+    # robot drove 453 mm with nobody touching it (bias.py, step 1)
+    from lfd_ds.interaction import bias as bias_module
+
+    sc = load_scenario("scenarios/suites/default/sensor-spikes-10pct.toml").replace(duration=4.0, guidance=())
+    on = _run(task_models, sc, seed=38, reference=False)
+    assert on.faults["zeroing_outliers"] >= 1
+    assert on.metrics.false_detections == 0 and np.abs(on.bias).max() < 1.0
+    monkeypatch.setattr(bias_module, "_ZERO_OUTLIER_MIN", math.inf)   # the plain mean
+    off = _run(task_models, sc, seed=38, reference=False)
+    assert off.faults["zeroing_outliers"] == 0
+    assert off.metrics.false_detections >= 1 and np.abs(off.bias).max() > 5.0
 
 
 def test_a_blind_sensor_stops_the_robot_and_says_so(task_models):

@@ -8,7 +8,15 @@ The paper's answer is to zero the sensor; :class:`BiasEstimator` does that and k
 1. **Zeroing at start-up.** For ``startup_time`` (0.3 s) after a reset the robot is held still
    (the controller commands zero velocity) and the samples are averaged; the mean is the first
    estimate. Nobody may touch the tool then (a real cell asks for it; the UR backend zeroes
-   before it enables guidance).
+   before it enables guidance). The mean leaves out the window's outliers: samples further from
+   the window's median, on any axis, than ``max(5 N, 6 x 1.4826 MAD)`` (six robust standard
+   deviations; :attr:`BiasEstimator.zero_outliers` counts them), and so does the noise estimate
+   (step 4). The spike filter passes a glitch that lasts two samples (a spike whose packet the
+   sensor chain repeats, a dropout after a spike): one tick cannot tell it from a real step. In
+   the mean of a 37-sample zeroing such a pair of 160 N samples became a permanent 8.6 N offset
+   that the quiet tests (3 N) never learn away; the tank filled in 0.5 s and the robot drove 178 mm
+   with nobody touching it (``sensor-spikes-5pct``, seed 101). Without outliers, the estimate is
+   the plain mean, the same floats as before.
 2. **Online estimate.** Afterwards the estimate ``b`` follows slow changes (temperature drift,
    cable tension): every tick, when the detector's tank is nearly empty (``E < energy_quiet``,
    0.2 J: nothing persistent is pushing) and no guidance is detected (``h < h_quiet``), and the
@@ -106,6 +114,7 @@ from __future__ import annotations
 
 import functools
 import math
+import statistics
 from collections.abc import Sequence
 
 import numpy as np
@@ -116,6 +125,10 @@ from lfd_ds.interaction._tank import dot
 __all__ = ["BiasEstimator", "bias_update"]
 
 _SQRT_PI_2 = math.sqrt(math.pi) / 2.0
+#: A zeroing sample is an outlier beyond this distance from the window's median (N, per axis) ...
+_ZERO_OUTLIER_MIN = 5.0
+#: ... or beyond this many robust standard deviations (1.4826 MAD), whichever is larger
+_ZERO_OUTLIER_SIGMAS = 6.0
 #: Time constants (s) of the lags a jump's shape is compared with (step 4)
 _LAG_TIMES = (0.035, 0.05, 0.07, 0.1, 0.15, 0.25)
 #: How many ticks the jump test of step 4a may fire after the jump (its change shrinks as the
@@ -123,6 +136,33 @@ _LAG_TIMES = (0.035, 0.05, 0.07, 0.1, 0.15, 0.25)
 _LATE = 3
 #: How much better (noise variances of squared residuals) a step must fit than the best lag
 _MODEL_MARGIN = 4.0
+
+
+def _zero_inliers(samples: Sequence[Sequence[float]]) -> list[bool]:
+    """Which zeroing samples are no outliers: within ``max(_ZERO_OUTLIER_MIN, _ZERO_OUTLIER_SIGMAS
+    * 1.4826 MAD)`` of the window's median on every axis (step 1 of the module docstring)."""
+    if not samples:
+        return []
+    keep = [True] * len(samples)
+    for i in range(len(samples[0])):
+        col = [x[i] for x in samples]
+        med = statistics.median(col)
+        mad = statistics.median(abs(c - med) for c in col)
+        lim = max(_ZERO_OUTLIER_MIN, _ZERO_OUTLIER_SIGMAS * 1.4826 * mad)
+        for k, c in enumerate(col):
+            if not abs(c - med) <= lim:
+                keep[k] = False
+    return keep
+
+
+def _zero_stats(samples: Sequence[Sequence[float]], keep: Sequence[bool]) -> tuple[list[float], list[float]]:
+    """The sums and the mean absolute tick-to-tick changes of the kept zeroing samples (pairs of
+    consecutive kept samples only)."""
+    n = len(samples[0])
+    sums = [sum(x[i] for x, k in zip(samples, keep, strict=True) if k) for i in range(n)]
+    pairs = [(a, b) for a, b, ka, kb in zip(samples, samples[1:], keep, keep[1:], strict=False) if ka and kb]
+    dabs = [sum(abs(b[i] - a[i]) for a, b in pairs) / len(pairs) if pairs else 0.0 for i in range(n)]
+    return sums, dabs
 
 
 def _lead2(hist: Sequence[Sequence[float]], m: int, n: int, bias: Sequence[float],
@@ -332,6 +372,8 @@ class BiasEstimator:
         self._prev: list[float] | None = None   # the zeroing's last sample (for tick-to-tick changes)
         self._hist: list[Sequence[float]] = []  # the last _hist_len samples (step 4a, 4b and 4d)
         self._dabs = [0.0] * self.dim           # the zeroing's mean absolute tick-to-tick change (N)
+        self._zs: list[list[float]] = []        # the zeroing's samples (for its outlier test)
+        self.zero_outliers = 0                  # zeroing samples left out as outliers
         self._jump2 = self.jump_force ** 2      # the squared jump threshold (set by the zeroing)
         self._window: list[list[float]] | None = None   # residuals after a jump, while it is judged
         self._base: list[float] = []                    # the low-passed residual before the jump
@@ -522,10 +564,19 @@ class BiasEstimator:
                 self._dabs[i] += (abs(f - prev[i]) - self._dabs[i]) / (self._k - 1)
         self._prev = list(force)
         self._push(self._prev)
+        self._zs.append(self._prev)
         if self._k == self.startup_ticks:
             m = self.max_bias
-            self.bias = [max(-m, min(m, s / self._k)) for s in self._sum]
+            keep = _zero_inliers(self._zs)
+            self.zero_outliers = len(keep) - sum(keep)
+            if self.zero_outliers and sum(keep) >= 2:
+                self._sum, self._dabs = _zero_stats(self._zs, keep)
+                n = sum(keep)
+            else:
+                n = self._k
+            self.bias = [max(-m, min(m, s / n)) for s in self._sum]
             self._jump2 = max(self.jump_force, self.jump_noise * self.noise / math.sqrt(self.jump_ticks)) ** 2
+            self._zs = []
 
     def _judge_step(self, force: Sequence[float]) -> None:
         """Step 4 of the module docstring: collect the window after a jump; once full, absorb the

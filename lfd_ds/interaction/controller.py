@@ -367,7 +367,8 @@ class MotionComplianceController:
     def faults(self) -> dict[str, int]:
         """Counts of handled faults: ``force`` (detector), ``position``, ``velocity``, ``task``,
         ``admittance`` (overflow) and ``output`` (overflow of the composition); with the spike
-        filter also ``filter_invalid``, ``filter_spikes``, ``filter_confirmed_steps``."""
+        filter also ``filter_invalid``, ``filter_spikes``, ``filter_confirmed_steps``; with the bias
+        estimate ``zeroing_outliers`` (start-up samples the zeroing left out)."""
         out = {"force": int(getattr(self._detector, "faults", 0)), "position": self._position_faults,
                "velocity": self._velocity_faults, "task": self._task_faults,
                "admittance": int(getattr(self._admittance, "faults", 0)), "output": self._output_faults}
@@ -375,6 +376,8 @@ class MotionComplianceController:
             c = self._filter.counts
             out.update(filter_invalid=c["invalid"], filter_spikes=c["spike"],
                        filter_confirmed_steps=c["confirmed"])
+        if self._bias is not None:
+            out["zeroing_outliers"] = int(self._bias.zero_outliers)
         return out
 
     @property
