@@ -148,7 +148,7 @@ def run(args: argparse.Namespace) -> int:
             hidden=args.hidden,
             traces=given,
             noise=noise,
-            # the default as None, so the file's hyperparameters are the shipped recipe's byte for byte
+            # the default as None: such a file names no features, as every file before the option did
             features=None if features == FORCE_SHAPE_FEATURES else features,
         )
         path = clf.save(out / "guidance.json")

@@ -14,8 +14,8 @@ The paper's answer is to zero the sensor; :class:`BiasEstimator` does that and k
    (step 4). The spike filter passes a glitch that lasts two samples (a spike whose packet the
    sensor chain repeats, a dropout after a spike): one tick cannot tell it from a real step. In
    the mean of a 37-sample zeroing such a pair of 160 N samples became a permanent 8.6 N offset
-   that the quiet tests (3 N) never learn away; the tank filled in 0.5 s and the robot drove 178 mm
-   with nobody touching it (``sensor-spikes-5pct``, seed 101). Without outliers, the estimate is
+   that the quiet tests (3 N) never learn away; h reached 0.8 within 0.7 s and the robot drove
+   178 mm with nobody touching it (``sensor-spikes-5pct``, seed 101). Without outliers, the estimate is
    the plain mean, the same floats as before.
 2. **Online estimate.** Afterwards the estimate ``b`` follows slow changes (temperature drift,
    cable tension): every tick, when the detector's tank is nearly empty (``E < energy_quiet``,
@@ -568,12 +568,12 @@ class BiasEstimator:
         if self._k == self.startup_ticks:
             m = self.max_bias
             keep = _zero_inliers(self._zs)
-            self.zero_outliers = len(keep) - sum(keep)
-            if self.zero_outliers and sum(keep) >= 2:
+            kept = sum(keep)
+            self.zero_outliers = len(keep) - kept
+            n = self._k
+            if self.zero_outliers and kept >= 2:   # else the running sums stand (the same floats)
                 self._sum, self._dabs = _zero_stats(self._zs, keep)
-                n = sum(keep)
-            else:
-                n = self._k
+                n = kept
             self.bias = [max(-m, min(m, s / n)) for s in self._sum]
             self._jump2 = max(self.jump_force, self.jump_noise * self.noise / math.sqrt(self.jump_ticks)) ** 2
             self._zs = []
