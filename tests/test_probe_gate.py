@@ -296,7 +296,16 @@ def test_the_scenario_key_reaches_the_detector_controllers_on_force_scenarios_on
     assert cfg.probe and isinstance(make_detector(cfg, DT), ProbeGate)
     assert cfg.as_dict()["probe"] == PROBE_GATE and "probes every contact" in cfg.description
     assert "probe" not in controller_config("proposed").as_dict()             # earlier rows print as before
-    assert not isinstance(make_detector(controller_config("proposed"), DT), ProbeGate)
+    gate = make_detector(cfg, DT)
+    assert gate.hold and gate.veto and gate.assist_time is not None           # proposed keeps its assist
+    # proposed probes for its assist only: no hold, no veto
+    plain = make_detector(controller_config("proposed"), DT)
+    assert isinstance(plain, ProbeGate) and not plain.hold and not plain.veto and plain.assist_time == 0.1
+    assert controller_config("proposed").as_dict()["assist"]["veto"] is False
+    off = apply_control(controller_config("proposed"), ControlSpec.from_dict({"assist": False}))
+    assert not isinstance(make_detector(off, DT), ProbeGate) and "assist" not in off.as_dict()
+    assert not isinstance(make_detector(controller_config("paper"), DT), ProbeGate)
+    assert not isinstance(make_detector(controller_config("proposed-learned"), DT), ProbeGate)
     assert not apply_control(controller_config("admittance-low"), on).probe    # no detector to gate
     assert not apply_control(controller_config("paper"), on).probe             # the method as published
     full = ControlSpec.from_dict({"probe": True, "wrench": "full"})
@@ -305,3 +314,97 @@ def test_the_scenario_key_reaches_the_detector_controllers_on_force_scenarios_on
         ControlSpec.from_dict({"probe": "yes"})
     with pytest.raises(ConfigError, match="ControllerConfig.probe"):
         controller_config("proposed").replace(probe=True, wrench="full")
+
+
+# -- the assist: a hand that answered is followed without waiting for the tank --------------------
+
+def _first(h, level=0.5):
+    idx = np.flatnonzero(h >= level)
+    return idx[0] * DT if idx.size else math.inf
+
+
+def test_an_answered_weak_hand_is_followed_at_the_verdict_with_the_assist_and_a_second_later_without():
+    h_tank, *_ = _run(_hand(max_force=5.0), gate=False)
+    h, g, _, det = _run(_hand(max_force=5.0), assist_time=0.1, veto=False, hold=False)
+    assert det.state == "accepted" and det.answers[0][1] >= PROBE_GATE["threshold"]
+    verdict = det.answers[0][0]
+    assert _first(h) <= verdict + 0.15                        # within about one assist time constant
+    assert _first(h_tank) >= _first(h) + 0.4                  # the tank alone: 0.4 s or more later
+    h_off, *_ = _run(_hand(max_force=5.0), veto=False, hold=False)   # the same gate, no assist
+    assert _first(h_off) >= _first(h) + 0.4
+    assert np.all(g == 1.0)                                   # nothing was held back
+
+
+def test_without_the_veto_a_rejected_contact_keeps_the_tanks_h_and_absorbs_nothing():
+    h, g, _, det = _run(_cable, seconds=3.0, assist_time=0.1, veto=False, hold=False)
+    h_tank, *_ = _run(_cable, gate=False, seconds=3.0)
+    assert det.answers and det.state == "rejected" and not det.unanswered
+    assert np.array_equal(h, h_tank) and h.max() > 0.5       # the probe only adds; the tank decides
+    h_veto, *_ = _run(_cable, seconds=3.0, assist_time=0.1)
+    assert h_veto.max() < 0.05                               # with the veto the cable is rejected
+
+
+def test_a_contact_without_the_veto_is_probed_at_most_max_probes_times():
+    # a steady 6 N pull that ignores the motion: two probes, then none while it lasts
+    _, _, _, det = _run(lambda t, v: np.array([0.0, 6.0, 0.0]) if t > 0.3 else np.zeros(3),
+                        seconds=8.0, veto=False, hold=False, assist_time=0.1)
+    assert len(det.answers) == PROBE_GATE["max_probes"] and not det.unanswered
+
+
+def test_the_assist_ends_when_the_hand_lets_go():
+    hand = _hand(max_force=5.0)
+
+    def source(t, v):
+        return hand(t, v) if t < 3.0 else np.zeros(3)
+    h, _, _, det = _run(source, seconds=5.0, assist_time=0.1, veto=False, hold=False)
+    h_tank, *_ = _run(source, gate=False, seconds=5.0)
+    k = int(3.0 / DT)
+    assert h[k - 1] > 0.95 and det.assist == 0.0              # followed, then the contact ended
+    assert h[k + int(0.5 / DT)] <= max(h_tank[k + int(0.5 / DT)], 0.01)   # within 0.5 s: the tank's h
+
+
+def test_h_eff_stays_in_zero_one_and_at_least_the_inner_h_without_veto_under_fuzzed_forces():
+    rng = np.random.default_rng(5)
+    det = ProbeGate(_tank(), assist_time=0.1, veto=False, hold=False)
+    for k in range(4000):
+        f = rng.normal(0.0, rng.choice([0.5, 5.0, 50.0]), 3).tolist()
+        if k % 89 == 0:
+            f[k % 3] = float("inf")
+        det.set_motion(rng.normal(0.0, 0.05, 3).tolist())
+        h = det.step(f)
+        assert det.tank_h - 1e-12 <= h <= 1.0 and 0.0 <= det.assist <= 1.0
+
+
+def test_a_bad_assist_time_is_refused():
+    for bad in (0.0, -1.0, math.nan, True):
+        with pytest.raises(ConfigError, match="assist_time: expected a positive time"):
+            ProbeGate(_tank(), assist_time=bad)
+
+
+def test_an_answer_without_a_steady_push_gets_no_assist():
+    # a hand-like answer along the probe's axis, but the push along y turns back halfway through the
+    # probe (as a random force does): accepted by its answer, yet no assist; the tank decides
+    hand = _hand(max_force=5.0)
+
+    def turning(t, v):
+        f = hand(t, v)
+        if 0.9 <= t < 1.1:
+            f = f * np.array([1.0, -0.5, 1.0])
+        return f
+    h, _, _, det = _run(turning, seconds=2.0, assist_time=0.1, veto=False, hold=False)
+    h_tank, *_ = _run(turning, seconds=2.0, veto=False, hold=False)
+    assert det.state == "accepted" and det.assist == 0.0
+    assert np.array_equal(h, h_tank)
+
+
+def test_the_assist_does_not_come_back_after_the_let_go_on_a_blip():
+    hand = _hand(max_force=5.0)
+
+    def source(t, v):
+        if t < 3.0:
+            return hand(t, v)
+        return np.array([0.0, 2.0, 0.0]) if 3.3 <= t < 3.35 else np.zeros(3)   # a blip 0.3 s later
+    h, _, _, det = _run(source, seconds=4.0, assist_time=0.1, veto=False, hold=False)
+    h_tank, *_ = _run(source, gate=False, seconds=4.0)
+    k, n = int(3.3 / DT), int(0.3 / DT)
+    assert det.assist == 0.0 and np.all(h[k:k + n] <= np.maximum(h_tank[k:k + n], 0.05))

@@ -146,6 +146,7 @@ __all__ = [
     "make_detector",
     "default_classifier_path",
     "LEARNED_TANK",
+    "ASSIST_TIME",
     "LEARNED_GATE",
     "DEFAULT_DETECTOR",
     "with_detector",
@@ -166,7 +167,7 @@ CONTROLLERS = {
     "proposed": "the paper's method (detector + admittance M 6, D 60 + task adaptation, eq. 12) with the "
                 "robustness guards: spike filter, bias estimate, task-fit gate (a task is offered 0.4 s "
                 "before it is committed to; a task that fits a detected guidance takes it over), matching "
-                "law, command limits",
+                "law, command limits, a probe that follows a hand whose force answers it at once",
     "proposed-learned": "the proposed controller with the learned guidance gate on a more sensitive tank "
                         "(h_eff = h p(guidance), lfd_ds.interaction.learned_detector); the same task-fit "
                         "gate and offer",
@@ -208,6 +209,10 @@ LEARNED_GATE = {"p_on": 0.7, "p_off": 0.3, "rise_time": 0.1, "fall_time": 0.1, "
 #: ``proposed-learned``'s task-fit gate commits to an offer that a light force holds back at the end
 #: of its guidance if the robot is this close to the task's attractor (m; the goal-error target).
 COMMIT_RADIUS = 0.02
+#: Time constant (s) of the probing gate's assist (``ControllerConfig.assist``): once a probe has
+#: found that the force answers the motion as a hand's does, h rises to 1 with it, whatever the
+#: tank holds (docs/guards.md, "A hand that answers is followed at once").
+ASSIST_TIME = 0.1
 #: Continuous-time gain of the proposed controller's (matching-law) task adaptation (s/m^2).
 PROPOSED_GAIN = 100.0
 #: ``proposed-learned`` takes ``proposed``'s task-fit gate whole: its values (20 degrees, a 0.5 s
@@ -261,6 +266,12 @@ class ControllerConfig:
         Probe every contact and follow it only when the force answers the motion
         (:class:`~lfd_ds.interaction.probe_gate.ProbeGate` with :data:`PROBE_GATE`; the force
         controllers, ``wrench = "force"``). Off by default: a probe is a small motion no one asked for.
+    assist : bool
+        Probe every contact on the force, and follow a hand whose force answers at once (the
+        probing gate's assist, :data:`ASSIST_TIME`), without vetoing anything: with ``probe`` off
+        the gate neither holds h back while probing nor closes on a rejection, so h is never
+        below the detector's own and the probe can only make a hand's detection sooner (on in
+        ``proposed``; ignored with ``wrench = "full"``, whose 6-D detector does not probe).
     task_fit_params : dict
         Arguments of the task-fit gate other than its defaults (:data:`TASK_FIT_PARAMS`:
         ``fit_angle``, ``window``, ``evidence``, ``oppose_window``, ``offer_time``,
@@ -305,6 +316,7 @@ class ControllerConfig:
     commit: str = "explained"
     task_fit_params: Mapping = field(default_factory=dict)
     probe: bool = False
+    assist: bool = False
     bias_steps: bool = True
     fit_switch: bool = False
 
@@ -394,6 +406,8 @@ class ControllerConfig:
             out["task_fit"] = dict(self.task_fit_params)
         if self.probe:                       # only when set: earlier files print as before
             out["probe"] = dict(PROBE_GATE)
+        if self.assist and self.wrench == "force":   # only when on: earlier files print as before
+            out["assist"] = {**PROBE_GATE, "assist_time": ASSIST_TIME, "hold": self.probe, "veto": self.probe}
         if self.ds != "adaptive":            # only when set: earlier files print as before
             out["ds"] = self.ds
         if self.wrench == "full":
@@ -432,7 +446,7 @@ def controller_config(name: str, adaptation_gain: float | None = None) -> Contro
         common["adaptation_gain"] = PROPOSED_GAIN if adaptation_gain is None else float(adaptation_gain)
         return ControllerConfig(kind="detector", detector=LEARNED_TANK if learned else DETECTOR,
                                 admittance=ADMITTANCE, max_speed=0.5, spike_filter=True, bias_estimate=True,
-                                task_fit=True, commit="offer", fit_switch=True,
+                                task_fit=True, commit="offer", fit_switch=True, assist=not learned,
                                 adaptation_law="matching",
                                 limits=CommandLimits(max_speed=0.5, max_acceleration=2.0), **common)
     if name == "paper":
@@ -491,14 +505,19 @@ def cached_classifier(path: str | os.PathLike) -> GuidanceClassifier:
 
 def make_detector(config: ControllerConfig, dt: float):
     """The guidance detector of a configuration: the tank, or the tank under the learned gate;
-    behind the probing gate when ``config.probe``."""
+    behind the probing gate when ``config.probe`` (holding h back while it probes, closing on a
+    rejection) or ``config.assist`` (following an answered hand at once; with ``probe`` off it
+    vetoes nothing) on the force (``wrench = "force"``)."""
     tank = GuidanceDetector(dt=dt, dim=3, **config.detector)
     if config.detector_kind == "tank":
         det = tank
     else:
         clf = cached_classifier(config.classifier or default_classifier_path())
         det = LearnedDetector(tank, clf, **config.gate)
-    return ProbeGate(det) if config.probe else det
+    assist = config.assist and config.wrench == "force"
+    if not (config.probe or assist):
+        return det
+    return ProbeGate(det, hold=config.probe, veto=config.probe, assist_time=ASSIST_TIME if assist else None)
 
 
 def apply_control(config: ControllerConfig, control) -> ControllerConfig:
@@ -542,6 +561,12 @@ def apply_control(config: ControllerConfig, control) -> ControllerConfig:
         changes["probe"] = control.probe
         changes["description"] = (f"{changes.get('description', config.description)}; "
                                   + ("probes every contact" if control.probe else "no probe"))
+    if (control.assist is not None and config.kind == "detector" and config.spike_filter
+            and control.assist != config.assist):
+        changes["assist"] = control.assist
+        changes["description"] = (f"{changes.get('description', config.description)}; "
+                                  + ("follows a hand that answers a probe at once" if control.assist
+                                     else "no probe's assist"))
     if (control.bias_steps is not None and config.bias_estimate
             and control.bias_steps != config.bias_steps):
         changes["bias_steps"] = control.bias_steps

@@ -454,6 +454,11 @@ class ControlSpec:
         every contact and follow it only when the force answers
         (:class:`~lfd_ds.interaction.probe_gate.ProbeGate`); None: the controller's own (off).
         Force scenarios only: with ``wrench = "full"`` it is ignored.
+    assist : bool or None
+        Whether the guarded controllers probe every contact only to follow a hand that answers
+        at once, without vetoing anything (``ControllerConfig.assist``; the probing gate with
+        ``veto=False, hold=False`` and :data:`~lfd_ds.experiments.controllers.ASSIST_TIME`);
+        None: the controller's own (on in ``proposed``). Force scenarios only.
     bias_steps : bool or None
         Whether the guarded controllers' bias estimate absorbs an offset step between two samples
         (``ControllerConfig.bias_steps``); None: the controller's own (on). Off for a cell where
@@ -486,6 +491,7 @@ class ControlSpec:
     fit_offer_time: float | None = None
     fit_min_guidance: float | None = None
     probe: bool | None = None
+    assist: bool | None = None
     bias_steps: bool | None = None
     fit_detected_law: str | None = None
     fit_switch: bool | None = None
@@ -494,7 +500,7 @@ class ControlSpec:
     #: keys left out of :meth:`Scenario.as_dict` at their default (None)
     OPTIONAL = ("commit", "fit_angle", "fit_window", "fit_evidence", "fit_oppose_window", "fit_offer_time",
                 "fit_min_guidance", "probe", "bias_steps", "fit_detected_law", "fit_switch",
-                "fit_commit_radius")
+                "fit_commit_radius", "assist")
 
     @classmethod
     def from_dict(cls, data, where: str = "control") -> ControlSpec:
@@ -519,6 +525,8 @@ class ControlSpec:
                 object.__setattr__(self, key, w.number(key, getattr(self, key), low=0.0))
         if self.probe is not None and not isinstance(self.probe, bool):
             raise w.fail("probe", "true or false", self.probe)
+        if self.assist is not None and not isinstance(self.assist, bool):
+            raise w.fail("assist", "true or false", self.assist)
         if self.bias_steps is not None and not isinstance(self.bias_steps, bool):
             raise w.fail("bias_steps", "true or false", self.bias_steps)
         if self.fit_detected_law is not None:

@@ -86,6 +86,9 @@ one line naming the file, the key, what was expected and what was found)::
     probe = false                    # true: the guarded controllers probe every contact with a
                                      # 3.2 mm out-and-back motion, follow it only if the force answers
                                      # (interaction/probe_gate.py; force scenarios only)
+    assist = true                    # the guarded controllers probe every contact the same way and
+                                     # follow a hand whose force answers at once, vetoing nothing
+                                     # (default: on in proposed; false: off)
 
     [sensor]                         # the wrist F/T reading the controller sees
     noise = 0.5                      # N RMS per axis (torque_noise: N m)

@@ -184,6 +184,22 @@ class ProbeGate(WrappedDetector):
         it saw in training. No effect on a plain tank. False: the inner gate keeps its own rules.
     hold : bool, default True
         Keep the gate closed while probing (False: the inner detector decides until the verdict).
+    assist_time : float or None
+        Once a probe has accepted the contact and the smoothed force kept the onset's direction
+        through the probe (its component along the onset's direction never below the release
+        force), ``h_eff`` is at least an assist ratio ``a`` that rises toward 1 with this time
+        constant (s) until the smoothed force first falls below the release force (the let-go),
+        then falls toward 0 with it and stays off until a probe accepts again (at once when the
+        contact ends): a hand that answered is followed without
+        waiting for its force to fill the tank (a weak or hesitant hand's takes 1-2 s). The
+        direction test keeps a random force out, whose lock-in answer is itself random (a
+        3 N RMS force band-limited to 10 Hz answered above the threshold in 3 of 5 tuning runs).
+        None (the default): off, ``h_eff = h g``.
+    veto : bool, default True
+        Close the gate on a rejected contact. False: the gate stays open whatever the verdict
+        (``g = 1`` unless ``hold`` and probing) and no contact is :attr:`unanswered` (the bias guard
+        absorbs none), so the probe can only add to the inner detector, through ``assist_time``:
+        ``h_eff = max(h, a)``.
     noise_onset, noise_off : float or None
         The onset and release forces are at least these multiples of the smoothed force's noise
         (:attr:`noise`), so a noisy sensor neither starts probes on its own noise nor keeps a
@@ -206,7 +222,8 @@ class ProbeGate(WrappedDetector):
                  max_probes: int | None = PROBE_GATE["max_probes"], trust_answer: bool = True,
                  hold: bool = True, noise_onset: float | None = PROBE_GATE["noise_onset"],
                  noise_off: float | None = PROBE_GATE["noise_off"],
-                 noise_time: float = PROBE_GATE["noise_time"]):
+                 noise_time: float = PROBE_GATE["noise_time"], assist_time: float | None = None,
+                 veto: bool = True):
         if int(detector.dim) != 3:
             raise ConfigError(f"ProbeGate: expected a 3-D detector, found dimension {detector.dim}")
         for name, v in (("amplitude", amplitude), ("frequency", frequency), ("window", window),
@@ -258,6 +275,13 @@ class ProbeGate(WrappedDetector):
         self.noise_onset = None if noise_onset is None else float(noise_onset)
         self.noise_off = None if noise_off is None else float(noise_off)
         self.noise_time = float(noise_time)
+        if assist_time is not None and not (_is_number(assist_time) and math.isfinite(assist_time)
+                                            and assist_time > 0):
+            raise ConfigError(f"ProbeGate: assist_time: expected a positive time (s) or None (off), "
+                              f"found {assist_time!r}")
+        self.assist_time = None if assist_time is None else float(assist_time)
+        self.veto = bool(veto)
+        self._a_assist = 0.0 if assist_time is None else -math.expm1(-dt / self.assist_time)
         self._a_noise = -math.expm1(-dt / self.noise_time)
         self._a_lp = -math.expm1(-dt / self.smoothing)
         # the smoothed force's noise per axis, over the raw force's: a first-order low-pass of factor
@@ -280,6 +304,8 @@ class ProbeGate(WrappedDetector):
         self.detector.reset()
         self.state = _IDLE
         self.g = 1.0
+        self.assist = 0.0
+        self._steady = self._assisted = False
         self._h = 0.0
         self._f_lp = [0.0, 0.0, 0.0]
         self._f_prev = None
@@ -324,6 +350,7 @@ class ProbeGate(WrappedDetector):
         self._bv = [0.0] * _N
         self._k = 0
         self._tries += 1
+        self._steady = True
         self.state, self._since = _PROBING, 0.0
 
     def _accumulate(self, f: list[float]) -> None:
@@ -405,7 +432,7 @@ class ProbeGate(WrappedDetector):
         elif state == _IDLE and mag > self._onset:
             self._start_probe()
         elif (state == _REJECTED and self._since >= self.retry and mag > self._onset
-              and not self.unanswered):
+              and not self._exhausted):
             self._start_probe()
         if self.state == _PROBING:
             early = None
@@ -415,6 +442,9 @@ class ProbeGate(WrappedDetector):
                 if early is None or early < self.early_factor * self.threshold:
                     early = None
             if self._k < self._n_window and early is None:
+                pu = self._push
+                if lp[0] * pu[0] + lp[1] * pu[1] + lp[2] * pu[2] < self._off:
+                    self._steady = False  # the smoothed force left its direction: no hand's steady push
                 self._accumulate(f)
                 self._k += 1
                 self._command(dt)
@@ -426,13 +456,26 @@ class ProbeGate(WrappedDetector):
                 now = math.sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2])  # this tick's, not the 50 ms lag's
                 hand = b is not None and b >= self.threshold and now >= self.onset_force
                 self.state = _ACCEPTED if hand else _REJECTED
+                self._assisted = hand and self._steady
                 self._since = 0.0
                 self._probe = [0.0, 0.0, 0.0]
         state = self.state
-        target = 0.0 if state == _REJECTED or (state == _PROBING and self.hold) else 1.0
+        target = 0.0 if (state == _REJECTED and self.veto) or (state == _PROBING and self.hold) else 1.0
         g = self.g + self._a_g * (target - self.g)
         self.g = 0.0 if g < 0.0 else (1.0 if g > 1.0 else g)
-        self._h = h * self.g
+        hg = h * self.g
+        if self._a_assist:
+            if state == _ACCEPTED:
+                if mag < self._off:
+                    self._assisted = False  # let go: the assist ends until a probe accepts again
+                aim = 1.0 if self._assisted else 0.0
+                a = self.assist + self._a_assist * (aim - self.assist)
+                self.assist = 0.0 if a < 0.0 else (1.0 if a > 1.0 else a)
+            else:
+                self.assist = 0.0
+            if self.assist > hg:
+                hg = self.assist
+        self._h = hg
         return self._h
 
     @property
@@ -453,9 +496,14 @@ class ProbeGate(WrappedDetector):
     @property
     def unanswered(self) -> bool:
         """Whether the current contact was rejected ``max_probes`` times: a load that does not answer,
-        which is not probed again (the bias guard may absorb it) until the contact ends."""
-        return (self.state == _REJECTED and self.max_probes is not None
-                and self._tries >= self.max_probes)
+        which is not probed again (the bias guard may absorb it) until the contact ends. Never
+        without ``veto``: a verdict that closes nothing absorbs nothing either."""
+        return self.veto and self._exhausted
+
+    @property
+    def _exhausted(self) -> bool:
+        """The current contact was rejected ``max_probes`` times: it is not probed again until it ends."""
+        return self.state == _REJECTED and self.max_probes is not None and self._tries >= self.max_probes
 
     def __repr__(self) -> str:
         return (f"ProbeGate({self.detector!r}, amplitude={self.amplitude}, frequency={self.frequency}, "
