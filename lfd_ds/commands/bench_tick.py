@@ -23,6 +23,7 @@ from lfd_ds._io import write_json
 from lfd_ds.ds.analytic import LinearDS
 from lfd_ds.errors import ConfigError
 from lfd_ds.experiments.controllers import (
+    ASSIST_TIME,
     LEARNED_GATE,
     LEARNED_TANK,
     cached_classifier,
@@ -86,6 +87,10 @@ def _cases(dim: int):
                                           wrench_filter=SpikeFilter(dim, dt), bias=BiasEstimator(dim, dt),
                                           limits=CommandLimits(0.5, 2.0, box))
 
+    def assisted():
+        # proposed's detector: the tank behind the probing gate in its assist mode (no hold, no veto)
+        return ProbeGate(detector(), hold=False, veto=False, assist_time=ASSIST_TIME)
+
     attractors = [np.full(dim, a) for a in (0.0, 0.3, -0.3)]
     tasks = {f"t{i}": LinearDS(A, attractor=a, max_speed=0.5) for i, a in enumerate(attractors)}
 
@@ -98,8 +103,9 @@ def _cases(dim: int):
             controller(min_compliance=(0.05, 0.2), damping_parallel=20.0, damping_orthogonal=60.0,
                        max_velocity=1.5, max_acceleration=1.0)),
         "controller_step_guards": (
-            "... with every guard: spike filter, bias estimate, speed/acceleration/workspace limits",
-            guarded(LinearDS(A, max_speed=0.5))),
+            "... with every guard: spike filter, bias estimate, speed/acceleration/workspace limits"
+            + (", the probe's assist" if dim == 3 else ""),
+            guarded(LinearDS(A, max_speed=0.5), assisted() if dim == 3 else None)),
         "controller_step_adaptive": (
             "MotionComplianceController.step with the authors' adaptation of 3 linear DS, no guards",
             MotionComplianceController(TaskAdaptation(tasks, initial="t0"), detector(),
@@ -107,12 +113,12 @@ def _cases(dim: int):
         "controller_step_guards_adaptive": (
             "... and the task-fit gate over a matching-law adaptation of 3 linear DS (the session's shape)",
             guarded(TaskFitGate(TaskAdaptation(tasks, initial="t0", gain=100.0, law="matching"),
-                                switch_by_fit=True))),
+                                switch_by_fit=True), assisted() if dim == 3 else None)),
     }
     if dim == 3:
         cases["controller_step_guards_probe"] = (
-            "... with every guard and the probing gate (lfd_ds.interaction.probe_gate)",
-            guarded(LinearDS(A, max_speed=0.5), ProbeGate(detector())))
+            "... with every guard and the vetoing probing gate ([control] probe, opt-in)",
+            guarded(LinearDS(A, max_speed=0.5), ProbeGate(detector(), assist_time=ASSIST_TIME)))
     if dim == 3 and default_classifier_path().is_file():
         learned = LearnedDetector(GuidanceDetector(dt=dt, dim=3, **LEARNED_TANK),
                                   cached_classifier(default_classifier_path()), **LEARNED_GATE)

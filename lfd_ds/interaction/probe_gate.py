@@ -387,24 +387,30 @@ class ProbeGate(WrappedDetector):
         if self.trust_answer and self.state == _ACCEPTED:
             h = getattr(det, "tank_h", h)  # a hand by its answer: the tank's h, not the inner gate's
         f = det._f
+        f0, f1, f2 = f[0], f[1], f[2]
         dt = det.dt
         self._t += dt
         a = self._a_lp
         lp = self._f_lp
-        lp = [lp[i] + a * (f[i] - lp[i]) for i in range(3)]
-        self._f_lp = lp
-        mag = math.sqrt(lp[0] * lp[0] + lp[1] * lp[1] + lp[2] * lp[2])
+        l0 = lp[0] + a * (f0 - lp[0])  # unrolled 3-D low-pass (the hot path of every tick)
+        l1 = lp[1] + a * (f1 - lp[1])
+        l2 = lp[2] + a * (f2 - lp[2])
+        self._f_lp = lp = [l0, l1, l2]
+        mag = math.sqrt(l0 * l0 + l1 * l1 + l2 * l2)
         if self.noise_onset is not None:
             fp = self._f_prev
             if fp is not None:
-                d = (abs(f[0] - fp[0]) + abs(f[1] - fp[1]) + abs(f[2] - fp[2])) / 3.0
+                d = (abs(f0 - fp[0]) + abs(f1 - fp[1]) + abs(f2 - fp[2])) / 3.0
                 if d > 0.0:  # a sample that repeats exactly is a held one (zeroing, dropout), not noise
-                    self._n_diff += 1  # the plain mean until it has noise_time s of samples
-                    self._abs_diff += max(self._a_noise, 1.0 / self._n_diff) * (d - self._abs_diff)
-                    if self._n_diff >= _MIN_NOISE_SAMPLES:  # else one jump (an impact) would set it
-                        self._lp_noise = self._abs_diff / _MEAN_ABS_DIFF * self._lp_noise_gain
-                        self._onset = max(self.onset_force, self.noise_onset * self._lp_noise)
-                        self._off = max(self.off_force, self.noise_off * self._lp_noise)
+                    n = self._n_diff = self._n_diff + 1  # the plain mean until it has noise_time s of samples
+                    w = self._a_noise
+                    if 1.0 / n > w:
+                        w = 1.0 / n
+                    ad = self._abs_diff = self._abs_diff + w * (d - self._abs_diff)
+                    if n >= _MIN_NOISE_SAMPLES:  # else one jump (an impact) would set it
+                        ln = self._lp_noise = ad / _MEAN_ABS_DIFF * self._lp_noise_gain
+                        self._onset = max(self.onset_force, self.noise_onset * ln)
+                        self._off = max(self.off_force, self.noise_off * ln)
             self._f_prev = f
         self._quiet = self._quiet + dt if mag < self._off else 0.0
         self._since += dt
@@ -461,9 +467,11 @@ class ProbeGate(WrappedDetector):
                 self._probe = [0.0, 0.0, 0.0]
         state = self.state
         target = 0.0 if (state == _REJECTED and self.veto) or (state == _PROBING and self.hold) else 1.0
-        g = self.g + self._a_g * (target - self.g)
-        self.g = 0.0 if g < 0.0 else (1.0 if g > 1.0 else g)
-        hg = h * self.g
+        g = self.g
+        if g != target:  # (g == target: the lag's step is zero, g stays as it is)
+            g = g + self._a_g * (target - g)
+            g = self.g = 0.0 if g < 0.0 else (1.0 if g > 1.0 else g)
+        hg = h * g
         if self._a_assist:
             if state == _ACCEPTED:
                 if mag < self._off:
