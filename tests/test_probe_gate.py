@@ -408,3 +408,22 @@ def test_the_assist_does_not_come_back_after_the_let_go_on_a_blip():
     h_tank, *_ = _run(source, gate=False, seconds=4.0)
     k, n = int(3.3 / DT), int(0.3 / DT)
     assert det.assist == 0.0 and np.all(h[k:k + n] <= np.maximum(h_tank[k:k + n], 0.05))
+
+
+def test_a_force_above_max_probe_force_cuts_the_probe_short_and_it_retraces_home():
+    # a shove that rises over 40 ms to 30 N: the probe starts at the onset, is cut short when the
+    # force passes the limit, and retraces its few ticks; nothing else starts while it lasts
+    def shove(t, v):
+        return np.array([0.0, min(30.0, 750.0 * max(0.0, t - 0.5)), 0.0]) if t < 0.7 else np.zeros(3)
+    kw = {"assist_time": 0.1, "veto": False, "hold": False}
+    _, _, probe, det = _run(shove, seconds=3.0, max_probe_force=18.0, **kw)
+    x = np.cumsum(probe, axis=0) * DT
+    assert det.answers and det.answers[0][1] is None and len(det.answers) == 1     # cut short, once
+    assert np.abs(x).max() < 2e-4 and np.abs(x[-1]).max() < 1e-12                  # 0.2 mm at most; home
+    _, _, probe_off, det_off = _run(shove, seconds=3.0, **kw)                      # no limit: a whole probe
+    assert det_off.answers[0][1] is not None and np.abs(np.cumsum(probe_off, axis=0) * DT).max() > 2e-3
+
+
+def test_a_bad_max_probe_force_is_refused():
+    with pytest.raises(ConfigError, match="max_probe_force: expected a force above onset_force"):
+        ProbeGate(_tank(), max_probe_force=1.0)

@@ -23,6 +23,7 @@ from lfd_ds._io import write_json
 from lfd_ds.ds.analytic import LinearDS
 from lfd_ds.errors import ConfigError
 from lfd_ds.experiments.controllers import (
+    ASSIST_MAX_FORCE,
     ASSIST_TIME,
     LEARNED_GATE,
     LEARNED_TANK,
@@ -89,7 +90,8 @@ def _cases(dim: int):
 
     def assisted():
         # proposed's detector: the tank behind the probing gate in its assist mode (no hold, no veto)
-        return ProbeGate(detector(), hold=False, veto=False, assist_time=ASSIST_TIME)
+        return ProbeGate(detector(), hold=False, veto=False, assist_time=ASSIST_TIME,
+                         max_probe_force=ASSIST_MAX_FORCE)
 
     attractors = [np.full(dim, a) for a in (0.0, 0.3, -0.3)]
     tasks = {f"t{i}": LinearDS(A, attractor=a, max_speed=0.5) for i, a in enumerate(attractors)}

@@ -147,6 +147,7 @@ __all__ = [
     "default_classifier_path",
     "LEARNED_TANK",
     "ASSIST_TIME",
+    "ASSIST_MAX_FORCE",
     "LEARNED_GATE",
     "DEFAULT_DETECTOR",
     "with_detector",
@@ -213,6 +214,10 @@ COMMIT_RADIUS = 0.02
 #: found that the force answers the motion as a hand's does, h rises to 1 with it, whatever the
 #: tank holds (docs/guards.md, "A hand that answers is followed at once").
 ASSIST_TIME = 0.1
+#: The assist probes only contacts whose force stays below this norm (N): above the 5-14 N of weak
+#: and hesitant hands, below the 20-60 N of the campaign's impacts and shoves, which the tank judges
+#: (as it does strong hands, within 0.3-0.4 s); with the probe's veto on (``probe``) there is no limit.
+ASSIST_MAX_FORCE = 18.0
 #: Continuous-time gain of the proposed controller's (matching-law) task adaptation (s/m^2).
 PROPOSED_GAIN = 100.0
 #: ``proposed-learned`` takes ``proposed``'s task-fit gate whole: its values (20 degrees, a 0.5 s
@@ -271,7 +276,8 @@ class ControllerConfig:
         probing gate's assist, :data:`ASSIST_TIME`), without vetoing anything: with ``probe`` off
         the gate neither holds h back while probing nor closes on a rejection, so h is never
         below the detector's own and the probe can only make a hand's detection sooner (on in
-        ``proposed``; ignored with ``wrench = "full"``, whose 6-D detector does not probe).
+        ``proposed``; ignored with ``wrench = "full"``, whose 6-D detector does not probe, and with
+        ``composition = "scaled"``: :attr:`assists`).
     task_fit_params : dict
         Arguments of the task-fit gate other than its defaults (:data:`TASK_FIT_PARAMS`:
         ``fit_angle``, ``window``, ``evidence``, ``oppose_window``, ``offer_time``,
@@ -406,8 +412,9 @@ class ControllerConfig:
             out["task_fit"] = dict(self.task_fit_params)
         if self.probe:                       # only when set: earlier files print as before
             out["probe"] = dict(PROBE_GATE)
-        if self.assist and self.wrench == "force":   # only when on: earlier files print as before
-            out["assist"] = {**PROBE_GATE, "assist_time": ASSIST_TIME, "hold": self.probe, "veto": self.probe}
+        if self.assists:                     # only when on: earlier files print as before
+            out["assist"] = {**PROBE_GATE, "assist_time": ASSIST_TIME, "hold": self.probe, "veto": self.probe,
+                             "max_probe_force": None if self.probe else ASSIST_MAX_FORCE}
         if self.ds != "adaptive":            # only when set: earlier files print as before
             out["ds"] = self.ds
         if self.wrench == "full":
@@ -421,6 +428,15 @@ class ControllerConfig:
         if self.task_fit and self.fit_switch:            # only when on: earlier files print as before
             out["guards"]["fit_switch"] = True
         return out
+
+    @property
+    def assists(self) -> bool:
+        """Whether the probe's assist runs: ``assist`` on the force (``wrench = "force"``; the 6-D
+        detector does not probe) with the additive composition (eq. 12), whose storage function
+        has no ``dh/dt`` term, so that an h that rises faster than the tank's keeps Appendix A's
+        argument; eq. 1 (``composition = "scaled"``) has one (eq. 35's ``-dh/dt x_t^T M_a x'``,
+        which a fast rise of h would feed), and keeps the tank's h."""
+        return self.assist and self.wrench == "force" and self.composition == "additive"
 
     @property
     def guarded(self) -> bool:
@@ -514,10 +530,11 @@ def make_detector(config: ControllerConfig, dt: float):
     else:
         clf = cached_classifier(config.classifier or default_classifier_path())
         det = LearnedDetector(tank, clf, **config.gate)
-    assist = config.assist and config.wrench == "force"
+    assist = config.assists
     if not (config.probe or assist):
         return det
-    return ProbeGate(det, hold=config.probe, veto=config.probe, assist_time=ASSIST_TIME if assist else None)
+    return ProbeGate(det, hold=config.probe, veto=config.probe, assist_time=ASSIST_TIME if assist else None,
+                     max_probe_force=ASSIST_MAX_FORCE if assist and not config.probe else None)
 
 
 def apply_control(config: ControllerConfig, control) -> ControllerConfig:

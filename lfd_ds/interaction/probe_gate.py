@@ -54,6 +54,16 @@ the closed loop:
    detector's h is at most ``rearm_h`` (a tank's h outlasts a shove by seconds: reopening on it
    would make the robot compliant with nobody there); the next onset probes again.
 
+4. **Assist** (``assist_time``; ``proposed``'s default, with ``veto=False, hold=False``). A hand
+   that answered, and whose push held its direction through the probe (its smoothed force along
+   the onset's direction never below the release force: a random force answers by chance, but
+   turns), is followed at once: ``h_eff = max(h g, a)``, with ``a`` rising to 1 with time
+   constant ``assist_time`` until the smoothed force first falls below the release force (the
+   let-go; sensor noise after it must not bring the assist back), then falling to 0. Without the
+   veto a rejection closes nothing and absorbs nothing, so ``h_eff >= h`` at every tick: the probe
+   can only make a hand's detection sooner (a weak or hesitant hand's tank takes 1-2 s; the
+   verdict comes 0.67 s after the onset).
+
 The gate ``g`` (target 1 when idle or confirmed, 0 while probing (``hold=True``) or rejected)
 follows its target through a first-order lag with time constant ``gate_time``, and the detector's
 ratio becomes ``h_eff = h * g``. Here h is the inner detector's ratio; once a probe has accepted the
@@ -61,9 +71,10 @@ contact, the ratio of the inner detector's tank (``trust_answer``: a learned gat
 the window's shape do not outrank a hand's answer).
 
 Why stability and passivity still hold (Appendix A.2-A.3 of the paper): ``0 <= g <= 1``, so
-``0 <= h_eff <= h <= 1`` at every tick (either h is a tank's or a gated tank's, in [0, 1]); the
+``0 <= h_eff <= h <= 1`` at every tick (either h is a tank's or a gated tank's, in [0, 1]), and
+with the assist ``0 <= max(h g, a) <= 1`` (``0 <= a <= 1``, clamped); the
 tank (eqs. 4-8) and the admittance law (eq. 3) are untouched, and only the signal playing h is
-smaller. With the additive composition the storage
+smaller (or, with the assist, larger, still in [0, 1]). With the additive composition the storage
 function's derivative (eq. 40) has no ``dh/dt`` term, so any such signal keeps the paper's
 condition. The probe itself is a bounded velocity (``amplitude``) added to the command for at
 most ``window`` s per onset (rounded to whole periods, so its net displacement is zero); like
@@ -195,6 +206,13 @@ class ProbeGate(WrappedDetector):
         direction test keeps a random force out, whose lock-in answer is itself random (a
         3 N RMS force band-limited to 10 Hz answered above the threshold in 3 of 5 tuning runs).
         None (the default): off, ``h_eff = h g``.
+    max_probe_force : float or None
+        A contact whose force (this tick's, after the spike filter and the bias estimate) exceeds
+        this norm (N) is not probed: a probe under way is cut short (it runs to the end of its
+        period, back where it started) and the contact is rejected without a verdict, and none
+        starts again until the contact ends. Impacts and shoves (20-60 N) are the tank's to judge,
+        and so are strong hands, which fill it in 0.3-0.4 s; the assist is for weak ones. None
+        (the default): no limit.
     veto : bool, default True
         Close the gate on a rejected contact. False: the gate stays open whatever the verdict
         (``g = 1`` unless ``hold`` and probing) and no contact is :attr:`unanswered` (the bias guard
@@ -223,7 +241,7 @@ class ProbeGate(WrappedDetector):
                  hold: bool = True, noise_onset: float | None = PROBE_GATE["noise_onset"],
                  noise_off: float | None = PROBE_GATE["noise_off"],
                  noise_time: float = PROBE_GATE["noise_time"], assist_time: float | None = None,
-                 veto: bool = True):
+                 max_probe_force: float | None = None, veto: bool = True):
         if int(detector.dim) != 3:
             raise ConfigError(f"ProbeGate: expected a 3-D detector, found dimension {detector.dim}")
         for name, v in (("amplitude", amplitude), ("frequency", frequency), ("window", window),
@@ -281,6 +299,11 @@ class ProbeGate(WrappedDetector):
                               f"found {assist_time!r}")
         self.assist_time = None if assist_time is None else float(assist_time)
         self.veto = bool(veto)
+        cap = max_probe_force
+        if cap is not None and not (_is_number(cap) and cap > onset_force):
+            raise ConfigError(f"ProbeGate: max_probe_force: expected a force above onset_force "
+                              f"{onset_force!r} N or None (no limit), found {cap!r}")
+        self.max_probe_force = math.inf if max_probe_force is None else float(max_probe_force)
         self._a_assist = 0.0 if assist_time is None else -math.expm1(-dt / self.assist_time)
         self._a_noise = -math.expm1(-dt / self.noise_time)
         self._a_lp = -math.expm1(-dt / self.smoothing)
@@ -306,6 +329,7 @@ class ProbeGate(WrappedDetector):
         self.g = 1.0
         self.assist = 0.0
         self._steady = self._assisted = False
+        self._strong = False  # this contact's force exceeded max_probe_force: no probe until it ends
         self._h = 0.0
         self._f_lp = [0.0, 0.0, 0.0]
         self._f_prev = None
@@ -318,6 +342,7 @@ class ProbeGate(WrappedDetector):
         self._k = 0  # ticks of the current probe
         self._tries = 0  # probes of the current contact
         self._coast = 0  # ticks left of a probe whose contact ended before its verdict
+        self._retrace = 0  # ticks left (the last one still) of a probe cut short and retraced
         self._axis = [0.0, 0.0, 0.0]
         self._push = [0.0, 0.0, 0.0]
         self._probe = [0.0, 0.0, 0.0]
@@ -375,6 +400,17 @@ class ProbeGate(WrappedDetector):
         R = np.triu(R) + np.triu(R, 1).T
         return lock_in_answer(R, np.array(self._bf), np.array(self._bv), self._min_speed)
 
+    def _back(self, dt: float) -> None:
+        """One tick of a retraced probe: the velocity of tick ``_retrace - 1`` of its period, negated
+        (zero on the last tick: home)."""
+        r = self._retrace = self._retrace - 1
+        if r > 0:
+            s = -self.amplitude * math.sin(self._omega * r * dt)
+            ax = self._axis
+            self._probe = [s * ax[0], s * ax[1], s * ax[2]]
+        else:
+            self._probe = [0.0, 0.0, 0.0]
+
     def _command(self, dt: float) -> None:
         """The probe's velocity at tick ``_k`` (zero at every whole period: back where it started)."""
         s = self.amplitude * math.sin(self._omega * self._k * dt)
@@ -414,6 +450,10 @@ class ProbeGate(WrappedDetector):
             self._f_prev = f
         self._quiet = self._quiet + dt if mag < self._off else 0.0
         self._since += dt
+        if f0 * f0 + f1 * f1 + f2 * f2 > self.max_probe_force * self.max_probe_force:
+            self._strong = True
+        elif self._strong and self._quiet >= self.rearm:
+            self._strong = False  # the strong contact is over
         state = self.state
         if state != _IDLE and self._quiet >= self.rearm and (state != _REJECTED or h <= self.rearm_h):
             # the contact is over; a rejected one only once the inner detector has let go of what it
@@ -428,19 +468,37 @@ class ProbeGate(WrappedDetector):
             # the force has gone (absorbed as bias, or removed) while the tank still drains: the next
             # onset is a new contact and is probed (a person need not wait for the tank)
             self._tries = 0
-        if self._coast:
+        if self._retrace:
+            self._back(dt)
+        elif self._coast:
             self._k += 1
             self._coast -= 1
             if self._coast:
                 self._command(dt)
             else:  # the period is over: exactly still
                 self._probe = [0.0, 0.0, 0.0]
-        elif state == _IDLE and mag > self._onset:
+        elif state == _IDLE and mag > self._onset and not self._strong:
             self._start_probe()
         elif (state == _REJECTED and self._since >= self.retry and mag > self._onset
-              and not self._exhausted):
+              and not self._exhausted and not self._strong):
             self._start_probe()
-        if self.state == _PROBING:
+        if self.state == _PROBING and self._strong:
+            # cut short, rejected without a verdict: back home by the shorter way, retracing the
+            # period so far (its velocities negated, in reverse) or running to its end
+            km = self._k % self._n_period
+            if km and 2 * km <= self._n_period:
+                self._retrace = km + 1
+                self._back(dt)
+            elif km:
+                self._coast = self._n_period - km
+                self._k += 1
+                self._coast -= 1
+                self._command(dt)
+            else:
+                self._probe = [0.0, 0.0, 0.0]
+            self.answers.append((round(self._t, 6), None))
+            self.state, self._since, self._assisted = _REJECTED, 0.0, False
+        elif self.state == _PROBING:
             early = None
             if (self._early and self._k >= self._n_period and self._k % self._n_period == 0
                     and self._k < self._n_window):
