@@ -256,15 +256,21 @@ def test_a_noisy_sensor_starts_no_probe_on_its_noise_and_a_hand_on_it_is_still_f
     assert det_nominal.onset == PROBE_GATE["onset_force"]
 
 
-def test_h_eff_stays_within_zero_and_the_inner_h_under_fuzzed_forces():
-    rng = np.random.default_rng(3)
-    det = ProbeGate(_tank())
-    for k in range(3000):
+def _fuzz(det, seed, ticks, every, bad):
+    """Fuzzed forces (0.5-50 N, a non-finite ``bad`` component every ``every`` ticks) and motions:
+    yields the gate and its h after each tick."""
+    rng = np.random.default_rng(seed)
+    for k in range(ticks):
         f = rng.normal(0.0, rng.choice([0.5, 5.0, 50.0]), 3).tolist()
-        if k % 97 == 0:
-            f[k % 3] = float("nan")
+        if k % every == 0:
+            f[k % 3] = bad
         det.set_motion(rng.normal(0.0, 0.05, 3).tolist())
-        h = det.step(f)
+        yield det.step(f)
+
+
+def test_h_eff_stays_within_zero_and_the_inner_h_under_fuzzed_forces():
+    det = ProbeGate(_tank())
+    for h in _fuzz(det, 3, 3000, 97, float("nan")):
         assert 0.0 <= h <= det.tank_h + 1e-12 <= 1.0 + 1e-12
         assert all(math.isfinite(a) and abs(a) <= PROBE_GATE["amplitude"] + 1e-12 for a in det.probe_velocity)
 
@@ -364,14 +370,8 @@ def test_the_assist_ends_when_the_hand_lets_go():
 
 
 def test_h_eff_stays_in_zero_one_and_at_least_the_inner_h_without_veto_under_fuzzed_forces():
-    rng = np.random.default_rng(5)
     det = ProbeGate(_tank(), assist_time=0.1, veto=False, hold=False)
-    for k in range(4000):
-        f = rng.normal(0.0, rng.choice([0.5, 5.0, 50.0]), 3).tolist()
-        if k % 89 == 0:
-            f[k % 3] = float("inf")
-        det.set_motion(rng.normal(0.0, 0.05, 3).tolist())
-        h = det.step(f)
+    for h in _fuzz(det, 5, 4000, 89, float("inf")):
         assert det.tank_h - 1e-12 <= h <= 1.0 and 0.0 <= det.assist <= 1.0
 
 
