@@ -160,7 +160,9 @@ def lock_in_answer(R: np.ndarray, bf: np.ndarray, bv: np.ndarray, min_speed: flo
 
 
 class ProbeGate(WrappedDetector):
-    """``h_eff = h * g``: a detector whose contacts are let through only when the force answers a probe.
+    """``h_eff = h * g``: a detector whose contacts are let through only when the force answers a probe
+    (with ``assist_time`` and ``veto=False``, ``proposed``'s default: ``h_eff = max(h, a)``, a hand that
+    answers is followed at once and nothing is vetoed).
 
     Parameters
     ----------
