@@ -413,8 +413,7 @@ class ControllerConfig:
         if self.probe:                       # only when set: earlier files print as before
             out["probe"] = dict(PROBE_GATE)
         if self.assists:                     # only when on: earlier files print as before
-            out["assist"] = {**PROBE_GATE, "assist_time": ASSIST_TIME, "hold": self.probe, "veto": self.probe,
-                             "max_probe_force": None if self.probe else ASSIST_MAX_FORCE}
+            out["assist"] = {**PROBE_GATE, **self.probe_gate_args}
         if self.ds != "adaptive":            # only when set: earlier files print as before
             out["ds"] = self.ds
         if self.wrench == "full":
@@ -437,6 +436,16 @@ class ControllerConfig:
         argument; eq. 1 (``composition = "scaled"``) has one (eq. 35's ``-dh/dt x_t^T M_a x'``,
         which a fast rise of h would feed), and keeps the tank's h."""
         return self.assist and self.wrench == "force" and self.composition == "additive"
+
+    @property
+    def probe_gate_args(self) -> dict | None:
+        """The :class:`~lfd_ds.interaction.probe_gate.ProbeGate` arguments besides :data:`PROBE_GATE`
+        (None: no probing gate): ``probe`` holds h back while probing and vetoes a rejection; the
+        assist alone does neither and probes only forces below :data:`ASSIST_MAX_FORCE`."""
+        if not (self.probe or self.assists):
+            return None
+        return {"assist_time": ASSIST_TIME if self.assists else None, "hold": self.probe, "veto": self.probe,
+                "max_probe_force": ASSIST_MAX_FORCE if self.assists and not self.probe else None}
 
     @property
     def guarded(self) -> bool:
@@ -530,11 +539,8 @@ def make_detector(config: ControllerConfig, dt: float):
     else:
         clf = cached_classifier(config.classifier or default_classifier_path())
         det = LearnedDetector(tank, clf, **config.gate)
-    assist = config.assists
-    if not (config.probe or assist):
-        return det
-    return ProbeGate(det, hold=config.probe, veto=config.probe, assist_time=ASSIST_TIME if assist else None,
-                     max_probe_force=ASSIST_MAX_FORCE if assist and not config.probe else None)
+    args = config.probe_gate_args
+    return det if args is None else ProbeGate(det, **args)
 
 
 def apply_control(config: ControllerConfig, control) -> ControllerConfig:

@@ -402,6 +402,18 @@ class ProbeGate(WrappedDetector):
         R = np.triu(R) + np.triu(R, 1).T
         return lock_in_answer(R, np.array(self._bf), np.array(self._bv), self._min_speed)
 
+    def _go_home(self, retrace: bool) -> None:
+        """End a probe without a verdict: the ticks that bring the tool back where the probe found
+        it, run from this tick on (retracing the period so far when ``retrace`` and that is the
+        shorter way, else running to the end of the period)."""
+        km = self._k % self._n_period
+        if retrace and km and 2 * km <= self._n_period:
+            self._retrace = km + 1
+        else:
+            self._coast = (self._n_period - km) % self._n_period
+            if not self._coast:
+                self._probe = [0.0, 0.0, 0.0]
+
     def _back(self, dt: float) -> None:
         """One tick of a retraced probe: the velocity of tick ``_retrace - 1`` of its period, negated
         (zero on the last tick: home)."""
@@ -461,15 +473,20 @@ class ProbeGate(WrappedDetector):
             # the contact is over; a rejected one only once the inner detector has let go of what it
             # put in (a tank's h outlasts the force: reopening on it would follow nobody)
             if state == _PROBING:  # no verdict; the motion runs to the end of its period (back home)
-                self._coast = (self._n_period - self._k % self._n_period) % self._n_period
-                if not self._coast:
-                    self._probe = [0.0, 0.0, 0.0]
+                self._go_home(retrace=False)
             state = self.state = _IDLE
             self._tries = 0
         elif self._tries and self._quiet >= self.rearm and state == _REJECTED:
             # the force has gone (absorbed as bias, or removed) while the tank still drains: the next
             # onset is a new contact and is probed (a person need not wait for the tank)
             self._tries = 0
+        if state == _PROBING and self._strong:
+            # cut short, rejected without a verdict: back home by the shorter way, retracing the
+            # period so far (its velocities negated, in reverse) or running to its end
+            self._go_home(retrace=True)
+            self.answers.append((round(self._t, 6), None))
+            state = self.state = _REJECTED
+            self._since, self._assisted = 0.0, False
         if self._retrace:
             self._back(dt)
         elif self._coast:
@@ -484,23 +501,7 @@ class ProbeGate(WrappedDetector):
         elif (state == _REJECTED and self._since >= self.retry and mag > self._onset
               and not self._exhausted and not self._strong):
             self._start_probe()
-        if self.state == _PROBING and self._strong:
-            # cut short, rejected without a verdict: back home by the shorter way, retracing the
-            # period so far (its velocities negated, in reverse) or running to its end
-            km = self._k % self._n_period
-            if km and 2 * km <= self._n_period:
-                self._retrace = km + 1
-                self._back(dt)
-            elif km:
-                self._coast = self._n_period - km
-                self._k += 1
-                self._coast -= 1
-                self._command(dt)
-            else:
-                self._probe = [0.0, 0.0, 0.0]
-            self.answers.append((round(self._t, 6), None))
-            self.state, self._since, self._assisted = _REJECTED, 0.0, False
-        elif self.state == _PROBING:
+        if self.state == _PROBING:
             early = None
             if (self._early and self._k >= self._n_period and self._k % self._n_period == 0
                     and self._k < self._n_window):
