@@ -209,11 +209,15 @@ def test_a_probe_leaves_the_tool_where_it_found_it():
 def test_a_hand_that_lets_go_before_the_verdict_is_not_followed_by_a_full_tank():
     hand = _hand(max_force=15.0)
 
-    def push(t, v):  # a firm 0.6 s push that ends before the 0.67 s verdict
+    def push(t, v):  # a firm 0.3 s push that ends before the verdict at the first whole period
+        return hand(t, v) if t < 0.8 else np.zeros(3)
+
+    def longer(t, v):  # a firm 0.6 s push that ends before the 0.67 s verdict of the whole window
         return hand(t, v) if t < 1.1 else np.zeros(3)
-    h, _, _, det = _run(push, seconds=3.0)
-    assert det.answers and det.answers[0][1] >= PROBE_GATE["threshold"]   # it did answer...
-    assert det.state != "accepted" and h.max() <= PROBE_GATE["rearm_h"]   # ... but is gone: no gate
+    for source, kw in ((push, {}), (longer, {"early_factor": None})):
+        h, _, _, det = _run(source, seconds=3.0, **kw)
+        assert det.answers and det.answers[0][1] >= PROBE_GATE["threshold"]   # it did answer...
+        assert det.state != "accepted" and h.max() <= PROBE_GATE["rearm_h"]   # ... but is gone: no gate
     # the same push held on is followed
     h_on, _, _, det_on = _run(hand, seconds=3.0)
     assert det_on.state == "accepted" and h_on.max() > 0.5
@@ -297,25 +301,32 @@ def test_bad_settings_are_refused_with_what_was_expected(kw, needle):
 
 
 def test_the_scenario_key_reaches_the_detector_controllers_on_force_scenarios_only():
-    on = ControlSpec.from_dict({"probe": True})
-    cfg = apply_control(controller_config("proposed"), on)
-    assert cfg.probe and isinstance(make_detector(cfg, DT), ProbeGate)
-    assert cfg.as_dict()["probe"] == PROBE_GATE and "probes every contact" in cfg.description
-    assert "probe" not in controller_config("proposed").as_dict()             # earlier rows print as before
+    # proposed holds and vetoes by default (with its assist); the key turns that off and on
+    cfg = controller_config("proposed")
     gate = make_detector(cfg, DT)
-    assert gate.hold and gate.veto and gate.assist_time is not None           # proposed keeps its assist
-    # proposed probes for its assist only: no hold, no veto
-    plain = make_detector(controller_config("proposed"), DT)
-    assert isinstance(plain, ProbeGate) and not plain.hold and not plain.veto and plain.assist_time == 0.1
-    assert controller_config("proposed").as_dict()["assist"]["veto"] is False
-    off = apply_control(controller_config("proposed"), ControlSpec.from_dict({"assist": False}))
-    assert not isinstance(make_detector(off, DT), ProbeGate) and "assist" not in off.as_dict()
-    assert not isinstance(make_detector(controller_config("paper"), DT), ProbeGate)
+    assert cfg.probe and isinstance(gate, ProbeGate) and gate.hold and gate.veto and gate.assist_time == 0.1
+    assert gate.max_probe_force == 18.0 and gate.settle == 0.15 and gate.early_factor == 1.0
+    assert cfg.as_dict()["probe"] == {**PROBE_GATE, **cfg.probe_gate_args}
+    off = apply_control(cfg, ControlSpec.from_dict({"probe": False}))
+    plain = make_detector(off, DT)                                   # the assist alone: no hold, no veto
+    assert isinstance(plain, ProbeGate) and not plain.hold and not plain.veto and plain.settle is None
+    assert "probe" not in off.as_dict() and off.as_dict()["assist"]["veto"] is False
+    assert "no probe" in off.description
+    none = apply_control(off, ControlSpec.from_dict({"assist": False}))
+    assert not isinstance(make_detector(none, DT), ProbeGate) and "assist" not in none.as_dict()
+    on = ControlSpec.from_dict({"probe": True})
+    learned = apply_control(controller_config("proposed-learned"), on)
     assert not isinstance(make_detector(controller_config("proposed-learned"), DT), ProbeGate)
+    assert learned.probe and make_detector(learned, DT).hold and "probes every contact" in learned.description
+    assert not isinstance(make_detector(controller_config("paper"), DT), ProbeGate)
     assert not apply_control(controller_config("admittance-low"), on).probe    # no detector to gate
     assert not apply_control(controller_config("paper"), on).probe             # the method as published
     full = ControlSpec.from_dict({"probe": True, "wrench": "full"})
     assert not apply_control(controller_config("proposed"), full).probe       # the 6-D controller does not
+    assert not apply_control(cfg, ControlSpec.from_dict({"wrench": "full"})).probe
+    scaled = apply_control(cfg, ControlSpec.from_dict({"composition": "scaled"}))
+    assert scaled.probe and not scaled.probes and make_detector(scaled, DT) is not None
+    assert not isinstance(make_detector(scaled, DT), ProbeGate)               # eq. 1 keeps the tank's h
     with pytest.raises(ConfigError, match="key 'probe': expected true or false, found 'yes'"):
         ControlSpec.from_dict({"probe": "yes"})
     with pytest.raises(ConfigError, match="ControllerConfig.probe"):
@@ -388,7 +399,7 @@ def test_an_answer_without_a_steady_push_gets_no_assist():
 
     def turning(t, v):
         f = hand(t, v)
-        if 0.9 <= t < 1.1:
+        if 0.65 <= t < 0.8:  # inside the probe's first period (the early verdict comes at its end)
             f = f * np.array([1.0, -0.5, 1.0])
         return f
     h, _, _, det = _run(turning, seconds=2.0, assist_time=0.1, veto=False, hold=False)
@@ -427,3 +438,49 @@ def test_a_force_above_max_probe_force_cuts_the_probe_short_and_it_retraces_home
 def test_a_bad_max_probe_force_is_refused():
     with pytest.raises(ConfigError, match="max_probe_force: expected a force above onset_force"):
         ProbeGate(_tank(), max_probe_force=1.0)
+
+
+_HOLDING = {"hold": True, "veto": True, "assist_time": 0.1, "early_factor": 1.0}
+
+
+def _knock(t, v):  # a 16 ms knock of 50 N
+    return np.array([30.0, 0.0, -40.0]) if 0.5 <= t < 0.516 else np.zeros(3)
+
+
+def _short_shove(t, v):  # a 100 ms shove of 25 N (Fig. 11's)
+    return np.array([0.0, 20.0, 15.0]) if 0.5 <= t < 0.6 else np.zeros(3)
+
+
+@pytest.mark.parametrize("source", [_knock, _short_shove])
+def test_a_knock_or_a_short_shove_waits_and_draws_no_probe_with_settle(source):
+    # with the hold, a strong onset waits 0.15 s; its force fades meanwhile: rejected without a
+    # verdict, the tool does not move (Fig. 11 asks the null DS to keep its place within 1 mm)
+    h, _, probe, det = _run(source, seconds=3.0, max_probe_force=18.0, settle=0.15, **_HOLDING)
+    x = np.cumsum(probe, axis=0) * DT
+    assert det.answers and det.answers[0][1] is None and h.max() == 0.0
+    assert np.abs(x).max() < 1e-3 and np.abs(x[-1]).max() < 1e-12
+    assert det._tries == 0                                   # a knock is no try
+    # without the wait the same contact draws a probe of millimetres
+    _, _, probe_off, _ = _run(source, seconds=3.0, **_HOLDING)
+    assert np.abs(np.cumsum(probe_off, axis=0) * DT).max() > 2e-3
+
+
+def test_a_strong_hand_waits_for_the_settle_then_is_probed_and_followed():
+    hand = _hand(max_force=30.0, gain=200.0)                 # a 30 N step: a strong onset
+    h, _, _, det = _run(hand, seconds=3.0, max_probe_force=18.0, settle=0.15, **_HOLDING)
+    assert det.state == "accepted" and det.answers[0][1] >= PROBE_GATE["threshold"]
+    k = int(0.5 / DT)
+    first = k + int(np.argmax(h[k:] >= 0.5))
+    h_now, *_ = _run(hand, seconds=3.0, **_HOLDING)          # the same hand, no wait
+    first_now = k + int(np.argmax(h_now[k:] >= 0.5))
+    assert h.max() > 0.5 and 0.1 <= (first - first_now) * DT <= 0.2
+
+
+@pytest.mark.parametrize(("kw", "needle"), [
+    ({"settle": -0.1}, "settle: expected a time >= 0 (s) or None"),
+    ({"fade": 1.0}, "fade: expected a share of the peak in (0, 1)"),
+])
+def test_bad_settle_or_fade_is_refused(kw, needle):
+    with pytest.raises(ConfigError) as exc:
+        ProbeGate(_tank(), **kw)
+    assert needle in str(exc.value)

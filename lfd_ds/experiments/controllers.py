@@ -67,7 +67,12 @@ The guards of the proposed controller (each can be switched off in its :class:`C
   sooner but also commits sooner near a point that is no task, docs/guards.md, "Judging a detected
   guidance by its direction");
 * ``limits``: speed 0.5 m/s, acceleration 2 m/s^2 and the tasks' workspace box on every command
-  (:mod:`lfd_ds.interaction.limits`).
+  (:mod:`lfd_ds.interaction.limits`);
+* ``probe`` and ``assist``: every contact on the force is probed with a 3 cm/s sine across it
+  (at most 3.2 mm out and back) while h is held at 0; a force that answers the motion as a hand's
+  does (>= 10 N s/m) is followed at once (the assist), one that does not is never followed and,
+  rejected twice, becomes bias (:mod:`lfd_ds.interaction.probe_gate`; ``[control] probe = false``
+  keeps the assist alone, which vetoes nothing).
 
 A scenario's ``[control]`` table (:class:`~lfd_ds.experiments.scenarios.ControlSpec`) adjusts a
 configuration with :func:`apply_control`: the motion generator (``ds``: task adaptation, one
@@ -168,7 +173,8 @@ CONTROLLERS = {
     "proposed": "the paper's method (detector + admittance M 6, D 60 + task adaptation, eq. 12) with the "
                 "robustness guards: spike filter, bias estimate, task-fit gate (a task is offered 0.4 s "
                 "before it is committed to; a task that fits a detected guidance takes it over), matching "
-                "law, command limits, a probe that follows a hand whose force answers it at once",
+                "law, command limits, a probe that holds h back until the force answers it as a hand's "
+                "does and then follows that hand at once",
     "proposed-learned": "the proposed controller with the learned guidance gate on a more sensitive tank "
                         "(h_eff = h p(guidance), lfd_ds.interaction.learned_detector); the same task-fit "
                         "gate and offer",
@@ -214,10 +220,16 @@ COMMIT_RADIUS = 0.02
 #: found that the force answers the motion as a hand's does, h rises to 1 with it, whatever the
 #: tank holds (docs/guards.md, "A hand that answers is followed at once").
 ASSIST_TIME = 0.1
-#: The assist probes only contacts whose force stays below this norm (N): above the 5-14 N of weak
-#: and hesitant hands, below the 20-60 N of the campaign's impacts and shoves, which the tank judges
-#: (as it does strong hands, within 0.3-0.4 s); with the probe's veto on (``probe``) there is no limit.
+#: A strong contact's force (N): above the 5-14 N of weak and hesitant hands, below the 20-60 N of the
+#: campaign's impacts and shoves. With the probe's hold and veto (``probe``) a contact that is this
+#: strong at its onset waits :data:`SETTLE_TIME` before its probe moves, and a knock or a short shove
+#: fades meanwhile and is rejected without moving the tool; with the assist alone such contacts are
+#: not probed (the tank judges them, as it does strong hands, within 0.3-0.4 s).
 ASSIST_MAX_FORCE = 18.0
+#: How long a strong onset's probe waits (s) with ``probe``: a 100 ms shove's smoothed force has
+#: fallen to 37 % of its peak 50 ms after it ends (the probing gate's 50 ms low-pass), so it is
+#: rejected before the probe moves; a hand's onset is a rising force of a few N and never waits.
+SETTLE_TIME = 0.15
 #: Continuous-time gain of the proposed controller's (matching-law) task adaptation (s/m^2).
 PROPOSED_GAIN = 100.0
 #: ``proposed-learned`` takes ``proposed``'s task-fit gate whole: its values (20 degrees, a 0.5 s
@@ -269,13 +281,17 @@ class ControllerConfig:
         (:mod:`lfd_ds.interaction.task_fit`).
     probe : bool
         Probe every contact and follow it only when the force answers the motion
-        (:class:`~lfd_ds.interaction.probe_gate.ProbeGate` with :data:`PROBE_GATE`; the force
-        controllers, ``wrench = "force"``). Off by default: a probe is a small motion no one asked for.
+        (:class:`~lfd_ds.interaction.probe_gate.ProbeGate` with :data:`PROBE_GATE`, holding h
+        back while it probes and closing on a rejection; a contact that is strong at its onset
+        waits :data:`SETTLE_TIME` first; the force controllers with the additive composition,
+        :attr:`probes`). On in ``proposed`` since 2026-12-22 (a slow wobble and a 400 ms shove fill
+        the tank before any verdict); off in the class, ``proposed-learned`` and ``paper``: a probe
+        is a small motion, at most 3.2 mm out and back, that no one asked for.
     assist : bool
         Probe every contact on the force, and follow a hand whose force answers at once (the
-        probing gate's assist, :data:`ASSIST_TIME`), without vetoing anything: with ``probe`` off
-        the gate neither holds h back while probing nor closes on a rejection, so h is never
-        below the detector's own and the probe can only make a hand's detection sooner (on in
+        probing gate's assist, :data:`ASSIST_TIME`). With ``probe`` off it vetoes nothing: the
+        gate neither holds h back while probing nor closes on a rejection, so h is never below
+        the detector's own and the probe can only make a hand's detection sooner (on in
         ``proposed``; ignored with ``wrench = "full"``, whose 6-D detector does not probe, and with
         ``composition = "scaled"``: :attr:`assists`).
     task_fit_params : dict
@@ -410,8 +426,8 @@ class ControllerConfig:
             out["commit"] = self.commit
         if self.task_fit_params:             # only when set: earlier files print as before
             out["task_fit"] = dict(self.task_fit_params)
-        if self.probe:                       # only when set: earlier files print as before
-            out["probe"] = dict(PROBE_GATE)
+        if self.probes:                      # only when on: earlier files print as before
+            out["probe"] = {**PROBE_GATE, **self.probe_gate_args}
         if self.assists:                     # only when on: earlier files print as before
             out["assist"] = {**PROBE_GATE, **self.probe_gate_args}
         if self.ds != "adaptive":            # only when set: earlier files print as before
@@ -442,10 +458,19 @@ class ControllerConfig:
         """The :class:`~lfd_ds.interaction.probe_gate.ProbeGate` arguments besides :data:`PROBE_GATE`
         (None: no probing gate): ``probe`` holds h back while probing and vetoes a rejection; the
         assist alone does neither and probes only forces below :data:`ASSIST_MAX_FORCE`."""
-        if not (self.probe or self.assists):
+        if not (self.probes or self.assists):
             return None
-        return {"assist_time": ASSIST_TIME if self.assists else None, "hold": self.probe, "veto": self.probe,
-                "max_probe_force": ASSIST_MAX_FORCE if self.assists and not self.probe else None}
+        p = self.probes
+        return {"assist_time": ASSIST_TIME if self.assists else None, "hold": p, "veto": p,
+                "max_probe_force": ASSIST_MAX_FORCE, "settle": SETTLE_TIME if p else None}
+
+    @property
+    def probes(self) -> bool:
+        """Whether the probe's hold and veto run: ``probe`` with the additive composition (eq. 12).
+        An accepted contact's h rises from 0 to the tank's within the gate's 20 ms, which eq. 1's
+        storage function (eq. 35's ``-dh/dt x_t^T M_a x'``) would feed on, as it would the assist's
+        (:attr:`assists`); ``composition = "scaled"`` keeps the tank's h."""
+        return self.probe and self.wrench == "force" and self.composition == "additive"
 
     @property
     def guarded(self) -> bool:
@@ -471,7 +496,7 @@ def controller_config(name: str, adaptation_gain: float | None = None) -> Contro
         common["adaptation_gain"] = PROPOSED_GAIN if adaptation_gain is None else float(adaptation_gain)
         return ControllerConfig(kind="detector", detector=LEARNED_TANK if learned else DETECTOR,
                                 admittance=ADMITTANCE, max_speed=0.5, spike_filter=True, bias_estimate=True,
-                                task_fit=True, commit="offer", fit_switch=True, assist=not learned,
+                                task_fit=True, commit="offer", fit_switch=True, assist=not learned, probe=not learned,
                                 adaptation_law="matching",
                                 limits=CommandLimits(max_speed=0.5, max_acceleration=2.0), **common)
     if name == "paper":
@@ -567,6 +592,8 @@ def apply_control(config: ControllerConfig, control) -> ControllerConfig:
         changes["composition"] = control.composition
     if control.wrench == "full" and config.kind == "detector":
         changes["wrench"] = "full"
+        if config.probe:  # the 6-D detector does not probe
+            changes["probe"] = False
     if (control.commit is not None and config.task_fit and control.ds == "adaptive"
             and control.commit != config.commit):
         changes["commit"] = control.commit

@@ -100,12 +100,12 @@ def recording_controller() -> ControllerConfig:
     waited for a closer fit, the people of the training sessions pushed longer (13.2 % of the
     windows a contact instead of 10.9 %) and ``lfd-ds classifier train`` silently wrote another
     file than the shipped one. A change here is a new classifier: retrain, and measure it again.
-    The bias guard's step rule, the task-fit gate's switch by the fit and the probe's assist (all
-    newer than the shipped file) are off, as they were when the data were recorded.
+    The bias guard's step rule, the task-fit gate's switch by the fit, the probe's assist and its
+    hold and veto (all newer than the shipped file) are off, as they were when the data were recorded.
     """
     return controller_config("proposed").replace(task_fit_params=dict(RECORDING_TASK_FIT),
                                                  commit="explained", bias_steps=False, fit_switch=False,
-                                                 assist=False)
+                                                 assist=False, probe=False)
 
 
 def recording_record() -> dict:

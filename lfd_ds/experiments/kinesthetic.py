@@ -100,12 +100,15 @@ def session_sensor() -> FTSensorModel:
 
 
 def kinesthetic_config() -> ControllerConfig:
-    """The session's ``"proposed"`` controller without the bias guard's step rule.
+    """The session's ``"proposed"`` controller without the bias guard's step rule and the probe's
+    hold and veto.
 
     A grip is what kinesthetic recording waits for: a hand that grabs the tool and pushes within
     one tick, then holds still, looks like an offset step, and if it were absorbed the let-go would
-    leave the estimate's error pushing the arm."""
-    return controller_config("proposed").replace(bias_steps=False)
+    leave the estimate's error pushing the arm. And the person who records is known to guide: the
+    robot need not hold still for a verdict (the probe's assist still follows an answering hand at
+    once)."""
+    return controller_config("proposed").replace(bias_steps=False, probe=False)
 
 
 def guidance_controller(dt: float, task: Task, config: ControllerConfig | None = None):

@@ -38,9 +38,12 @@ the closed loop:
    and stays open for this contact (a hand that let go during the probe is rejected: the tank
    still holds its push, which an open gate would follow with nobody there). With
    a finite ``early_factor`` the fit is also taken after every whole probe period, and an answer of
-   ``early_factor`` times the threshold ends the probe there. That is off by default: one period is
-   too short to average out a force step or the arm's own settling inside the window, which
-   answered like a firm hand (35-46 N s/m) on the tuning seeds. Otherwise (or
+   ``early_factor`` times the threshold ends the probe there: by default (1.0) a hand that answers
+   within the first period (0.34 s) is accepted then, and only the rest wait for the whole window
+   (a rejection always waits for it). It was off until the hold became ``proposed``'s default
+   (2026-12-22): then one period let a force step and the arm's own settling answer like a firm
+   hand (35-46 N s/m) on the tuning seeds; the bias guard's step rule now absorbs a step between
+   two samples before the probe sees it. Otherwise (or
    when the robot could not move: no velocity at the probe's frequency) the contact is rejected:
    the gate stays closed and the probe is repeated after ``retry`` s while the force lasts (a hand
    that was misjudged gets another chance), up to ``max_probes`` probes per contact. A contact
@@ -54,15 +57,26 @@ the closed loop:
    detector's h is at most ``rearm_h`` (a tank's h outlasts a shove by seconds: reopening on it
    would make the robot compliant with nobody there); the next onset probes again.
 
-4. **Assist** (``assist_time``; ``proposed``'s default, with ``veto=False, hold=False``). A hand
+4. **Strong onsets** (``settle``, with ``max_probe_force``). A contact whose force is above
+   ``max_probe_force`` (18 N in ``proposed``) at its onset is a knock, a shove, or a strong hand.
+   Its probe waits ``settle`` s (0.15) before it moves; a force that fades below ``fade`` (half)
+   of its peak meanwhile or in the probe's first period is rejected without a verdict (home the
+   shorter way; no try counted). A 15 ms knock and a 100 ms shove thus move the tool by nothing
+   or a fraction of a mm (Fig. 11 asks the null DS to keep its place within 1 mm under both),
+   and a strong hand is probed 0.15 s later. A hand's onset is a rising force of a few N: it
+   never waits. Without ``settle`` such contacts are not probed at all (the assist alone).
+
+5. **Assist** (``assist_time``; ``proposed``'s default, with ``hold`` and ``veto``). A hand
    that answered, and whose push held its direction through the probe (its smoothed force along
    the onset's direction never below the release force: a random force answers by chance, but
    turns), is followed at once: ``h_eff = max(h g, a)``, with ``a`` rising to 1 with time
    constant ``assist_time`` until the smoothed force first falls below the release force (the
    let-go; sensor noise after it must not bring the assist back), then falling to 0. Without the
-   veto a rejection closes nothing and absorbs nothing, so ``h_eff >= h`` at every tick: the probe
-   can only make a hand's detection sooner (a weak or hesitant hand's tank takes 1-2 s; the
-   verdict comes 0.67 s after the onset).
+   veto (``[control] probe = false``) a rejection closes nothing and absorbs nothing, so
+   ``h_eff >= h`` at every tick: the probe can only make a hand's detection sooner (a weak or
+   hesitant hand's tank takes 1-2 s; the verdict comes 0.34-0.67 s after the onset). With the
+   hold and the veto (the default) ``h_eff`` is 0 until the verdict: a slow wobble and a 400 ms
+   shove fill the tank before any verdict, and the hold keeps them out.
 
 The gate ``g`` (target 1 when idle or confirmed, 0 while probing (``hold=True``) or rejected)
 follows its target through a first-order lag with time constant ``gate_time``, and the detector's
@@ -84,7 +98,8 @@ limits apply to it.
 The price: the probe is motion that neither the task nor a person asked for. It runs only while
 a force above ``onset_force`` acts on the tool after the spike filter and the bias estimate, at
 most 3.2 mm, once per ``retry`` s and at most ``max_probes`` times per contact; with ``hold`` a
-person waits for the verdict (``window`` s after the onset) before the robot yields, and a hand
+person waits for the verdict (a whole period after the onset with the early verdict, else
+``window`` s; 0.15 s more after a strong onset) before the robot yields, and a hand
 misjudged ``max_probes`` times is absorbed as a load until the contact ends (let go, push again).
 """
 
@@ -114,7 +129,7 @@ __all__ = ["ProbeGate", "probe_axis", "lock_in_answer", "PROBE_GATE"]
 #: seeds 0-4 (docs/probing.md).
 PROBE_GATE = {"amplitude": 0.03, "frequency": 3.0, "window": 0.5, "onset_force": 1.5, "off_force": 0.75,
               "threshold": 10.0, "rearm": 0.6, "retry": 1.5, "gate_time": 0.02, "smoothing": 0.05,
-              "rearm_h": 0.1, "early_factor": None, "max_probes": 2, "noise_onset": 4.5, "noise_off": 3.0,
+              "rearm_h": 0.1, "early_factor": 1.0, "max_probes": 2, "noise_onset": 4.5, "noise_off": 3.0,
               "noise_time": 1.0}
 
 #: E|x - y| / sigma for two independent normal samples of deviation sigma: 2 / sqrt(pi)
@@ -161,8 +176,8 @@ def lock_in_answer(R: np.ndarray, bf: np.ndarray, bv: np.ndarray, min_speed: flo
 
 class ProbeGate(WrappedDetector):
     """``h_eff = h * g``: a detector whose contacts are let through only when the force answers a probe
-    (with ``assist_time`` and ``veto=False``, ``proposed``'s default: ``h_eff = max(h, a)``, a hand that
-    answers is followed at once and nothing is vetoed).
+    (with ``assist_time``: ``h_eff = max(h g, a)``, a hand that answers is followed at once;
+    ``proposed``'s default holds h at 0 until the verdict and vetoes a rejection).
 
     Parameters
     ----------
@@ -215,6 +230,17 @@ class ProbeGate(WrappedDetector):
         starts again until the contact ends. Impacts and shoves (20-60 N) are the tank's to judge,
         and so are strong hands, which fill it in 0.3-0.4 s; the assist is for weak ones. None
         (the default): no limit.
+    settle : float or None
+        With ``max_probe_force``: a contact whose force (this tick's) exceeds it at the onset is not
+        refused but waits ``settle`` s before its probe moves, and one whose smoothed force falls
+        below ``fade`` times its peak during the wait or the probe's first period is a knock or a
+        short shove: rejected without a verdict (retraced home if the probe had begun; it does not
+        count toward ``max_probes``). A force above ``max_probe_force`` later in a probe no longer
+        cuts it short. A hand's onset is a rising force a few N strong, so this delays no hand;
+        it keeps a 15 ms knock and a 100 ms shove from drawing a 3.2 mm probe while the gate
+        holds h back (``hold``). None (the default): a contact above ``max_probe_force`` is not probed.
+    fade : float
+        The share of its peak (in (0, 1)) below which a waited contact's smoothed force is a knock's.
     veto : bool, default True
         Close the gate on a rejected contact. False: the gate stays open whatever the verdict
         (``g = 1`` unless ``hold`` and probing) and no contact is :attr:`unanswered` (the bias guard
@@ -243,7 +269,8 @@ class ProbeGate(WrappedDetector):
                  hold: bool = True, noise_onset: float | None = PROBE_GATE["noise_onset"],
                  noise_off: float | None = PROBE_GATE["noise_off"],
                  noise_time: float = PROBE_GATE["noise_time"], assist_time: float | None = None,
-                 max_probe_force: float | None = None, veto: bool = True):
+                 max_probe_force: float | None = None, veto: bool = True, settle: float | None = None,
+                 fade: float = 0.5):
         if int(detector.dim) != 3:
             raise ConfigError(f"ProbeGate: expected a 3-D detector, found dimension {detector.dim}")
         for name, v in (("amplitude", amplitude), ("frequency", frequency), ("window", window),
@@ -306,6 +333,14 @@ class ProbeGate(WrappedDetector):
             raise ConfigError(f"ProbeGate: max_probe_force: expected a force above onset_force "
                               f"{onset_force!r} N or None (no limit), found {cap!r}")
         self.max_probe_force = math.inf if max_probe_force is None else float(max_probe_force)
+        if settle is not None and not (_is_number(settle) and math.isfinite(settle) and settle >= 0):
+            raise ConfigError(f"ProbeGate: settle: expected a time >= 0 (s) or None (strong contacts are "
+                              f"not probed), found {settle!r}")
+        if not (_is_number(fade) and 0.0 < fade < 1.0):
+            raise ConfigError(f"ProbeGate: fade: expected a share of the peak in (0, 1), found {fade!r}")
+        self.settle = None if settle is None else float(settle)
+        self.fade = float(fade)
+        self._n_settle = 0 if settle is None else int(round(self.settle / dt))
         self._a_assist = 0.0 if assist_time is None else -math.expm1(-dt / self.assist_time)
         self._a_noise = -math.expm1(-dt / self.noise_time)
         self._a_lp = -math.expm1(-dt / self.smoothing)
@@ -332,6 +367,9 @@ class ProbeGate(WrappedDetector):
         self.assist = 0.0
         self._steady = self._assisted = False
         self._strong = False  # this contact's force exceeded max_probe_force: no probe until it ends
+        self._wait = 0  # ticks a strong onset's probe still waits (settle)
+        self._waited = False  # this probe began with a strong onset: the fade test runs in its first period
+        self._peak = 0.0  # the smoothed force's peak since a waited probe's onset (N)
         self._h = 0.0
         self._f_lp = [0.0, 0.0, 0.0]
         self._f_prev = None
@@ -368,10 +406,12 @@ class ProbeGate(WrappedDetector):
         """The probe's velocity for this tick's command (m/s; zero unless probing)."""
         return self._probe
 
-    def _start_probe(self) -> None:
-        n = math.sqrt(sum(a * a for a in self._f_lp))
-        self._push = [a / n for a in self._f_lp]
-        self._axis = probe_axis(self._f_lp)
+    def _start_probe(self, strong: bool = False) -> None:
+        """Begin a probe (``strong``: a strong onset with ``settle``, which waits and is fade-tested)."""
+        self._waited = strong
+        self._wait = self._n_settle if strong else 0
+        self._peak = 0.0
+        self._aim()
         self._R = [[0.0] * _N for _ in range(_N)]
         self._bf = [0.0] * _N
         self._bv = [0.0] * _N
@@ -379,6 +419,12 @@ class ProbeGate(WrappedDetector):
         self._tries += 1
         self._steady = True
         self.state, self._since = _PROBING, 0.0
+
+    def _aim(self) -> None:
+        """The push's direction and the probe's axis, from the smoothed force of this tick."""
+        n = math.sqrt(sum(a * a for a in self._f_lp))
+        self._push = [a / n for a in self._f_lp]
+        self._axis = probe_axis(self._f_lp)
 
     def _accumulate(self, f: list[float]) -> None:
         ax, pu, v = self._axis, self._push, self._v
@@ -464,7 +510,10 @@ class ProbeGate(WrappedDetector):
             self._f_prev = f
         self._quiet = self._quiet + dt if mag < self._off else 0.0
         self._since += dt
-        if f0 * f0 + f1 * f1 + f2 * f2 > self.max_probe_force * self.max_probe_force:
+        strong = f0 * f0 + f1 * f1 + f2 * f2 > self.max_probe_force * self.max_probe_force
+        if self.settle is not None:
+            pass  # strong contacts are probed after a wait (settle), never refused
+        elif strong:
             self._strong = True
         elif self._strong and self._quiet >= self.rearm:
             self._strong = False  # the strong contact is over
@@ -487,6 +536,17 @@ class ProbeGate(WrappedDetector):
             self.answers.append((round(self._t, 6), None))
             state = self.state = _REJECTED
             self._since, self._assisted = 0.0, False
+        elif state == _PROBING and self._waited and self._k < self._n_period:
+            # a strong onset (settle): a force that fades below its peak's share in the wait or the
+            # first period is a knock or a short shove, rejected without a verdict, home the shorter way
+            if mag > self._peak:
+                self._peak = mag
+            elif mag < self.fade * self._peak:
+                self._go_home(retrace=True)
+                self.answers.append((round(self._t, 6), None))
+                state = self.state = _REJECTED
+                self._since, self._assisted = 0.0, False
+                self._tries -= 1  # a knock's probe is no try: a hand that comes after it gets both
         if self._retrace:
             self._back(dt)
         elif self._coast:
@@ -497,11 +557,15 @@ class ProbeGate(WrappedDetector):
             else:  # the period is over: exactly still
                 self._probe = [0.0, 0.0, 0.0]
         elif state == _IDLE and mag > self._onset and not self._strong:
-            self._start_probe()
+            self._start_probe(strong and self.settle is not None)
         elif (state == _REJECTED and self._since >= self.retry and mag > self._onset
               and not self._exhausted and not self._strong):
-            self._start_probe()
-        if self.state == _PROBING:
+            self._start_probe(strong and self.settle is not None)
+        if self.state == _PROBING and self._wait:
+            self._wait -= 1  # a strong onset waits still (settle); the push's direction is taken after
+            if not self._wait:
+                self._aim()
+        elif self.state == _PROBING:
             early = None
             if (self._early and self._k >= self._n_period and self._k % self._n_period == 0
                     and self._k < self._n_window):
