@@ -56,9 +56,10 @@ def test_the_probe_axis_is_orthogonal_to_the_push_and_horizontal_when_it_can_be(
     assert probe_axis([0.3, -0.8, 0.2])[2] == 0.0
 
 
-def _run(source, gate=True, seconds=4.0, inner=None, **kw):
-    """A point robot that moves as commanded (the probe included), pushed by ``source(t, v)``."""
-    det = ProbeGate(inner or _tank(), **kw) if gate else _tank()
+def _run(source, gate=True, seconds=4.0, inner=None, det=None, **kw):
+    """A point robot that moves as commanded (the probe included), pushed by ``source(t, v)``
+    (``det``: a gate built by the caller)."""
+    det = det or (ProbeGate(inner or _tank(), **kw) if gate else _tank())
     adm = Admittance(6.0, 60.0, DT, dim=3)
     ctrl = MotionComplianceController(lambda x: np.zeros(3), det, adm, max_speed=0.5)
     x, v = np.zeros(3), np.zeros(3)
@@ -484,3 +485,25 @@ def test_bad_settle_or_fade_is_refused(kw, needle):
     with pytest.raises(ConfigError) as exc:
         ProbeGate(_tank(), **kw)
     assert needle in str(exc.value)
+
+
+def test_a_grip_that_tightens_is_accepted_at_a_half_period_and_the_probe_still_comes_home():
+    # a 3 N touch whose answering part grows over 0.4 s: 5.6 N s/m after one period, 10.5 half a
+    # period later; the probe's motion then runs to the end of its period
+    hand = _hand(max_force=30.0, gain=20.0)
+
+    def grip(t, v):
+        if t < 0.5:
+            return np.zeros(3)
+        e = min(1.0, ((t - 0.5) / 0.4) ** 2)
+        return np.array([0.0, 3.0 + (t - 0.5) ** 2, 0.0]) + e * (hand(t, v) - np.array([0.0, 3.0, 0.0]))
+    _, _, probe, det = _run(grip, seconds=3.0, **_HOLDING)
+    x = np.cumsum(probe, axis=0) * DT
+    assert det.state == "accepted" and len(det.answers) == 1
+    assert np.abs(x[-1]).max() < 1e-12 and np.abs(x).max() <= 3.3e-3          # home, 3.2 mm at most
+    whole = ProbeGate(_tank(), **_HOLDING)
+    whole._n_early = whole._n_period                                           # early fits at whole periods only
+    _, _, _, whole = _run(grip, seconds=3.0, det=whole)
+    assert whole.state == "accepted" and len(whole.answers) == 1
+    half = 0.5 * det._n_period * DT                                            # 21 ticks
+    assert whole.answers[0][0] - det.answers[0][0] == pytest.approx(half, abs=1e-9)   # half a period sooner

@@ -23,11 +23,10 @@ from lfd_ds._io import write_json
 from lfd_ds.ds.analytic import LinearDS
 from lfd_ds.errors import ConfigError
 from lfd_ds.experiments.controllers import (
-    ASSIST_MAX_FORCE,
-    ASSIST_TIME,
     LEARNED_GATE,
     LEARNED_TANK,
     cached_classifier,
+    controller_config,
     default_classifier_path,
 )
 from lfd_ds.interaction.adaptation import TaskAdaptation
@@ -88,10 +87,11 @@ def _cases(dim: int):
                                           wrench_filter=SpikeFilter(dim, dt), bias=BiasEstimator(dim, dt),
                                           limits=CommandLimits(0.5, 2.0, box))
 
-    def assisted():
-        # proposed's detector: the tank behind the probing gate in its assist mode (no hold, no veto)
-        return ProbeGate(detector(), hold=False, veto=False, assist_time=ASSIST_TIME,
-                         max_probe_force=ASSIST_MAX_FORCE)
+    proposed = controller_config("proposed")
+
+    def assisted(config=proposed):
+        # proposed's detector: the tank behind the probing gate (hold, veto, assist, settle)
+        return ProbeGate(detector(), **config.probe_gate_args)
 
     attractors = [np.full(dim, a) for a in (0.0, 0.3, -0.3)]
     tasks = {f"t{i}": LinearDS(A, attractor=a, max_speed=0.5) for i, a in enumerate(attractors)}
@@ -106,7 +106,7 @@ def _cases(dim: int):
                        max_velocity=1.5, max_acceleration=1.0)),
         "controller_step_guards": (
             "... with every guard: spike filter, bias estimate, speed/acceleration/workspace limits"
-            + (", the probe's assist" if dim == 3 else ""),
+            + (", the probing gate" if dim == 3 else ""),
             guarded(LinearDS(A, max_speed=0.5), assisted() if dim == 3 else None)),
         "controller_step_adaptive": (
             "MotionComplianceController.step with the authors' adaptation of 3 linear DS, no guards",
@@ -119,8 +119,8 @@ def _cases(dim: int):
     }
     if dim == 3:
         cases["controller_step_guards_probe"] = (
-            "... with every guard and the vetoing probing gate ([control] probe, opt-in)",
-            guarded(LinearDS(A, max_speed=0.5), ProbeGate(detector(), assist_time=ASSIST_TIME)))
+            "... with every guard and the probe's assist alone ([control] probe = false)",
+            guarded(LinearDS(A, max_speed=0.5), assisted(proposed.replace(probe=False))))
     if dim == 3 and default_classifier_path().is_file():
         learned = LearnedDetector(GuidanceDetector(dt=dt, dim=3, **LEARNED_TANK),
                                   cached_classifier(default_classifier_path()), **LEARNED_GATE)

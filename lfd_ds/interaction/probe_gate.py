@@ -37,10 +37,11 @@ the closed loop:
 3. **Verdict.** ``b >= threshold`` with this tick's force still above ``onset_force``: a hand; the gate opens
    and stays open for this contact (a hand that let go during the probe is rejected: the tank
    still holds its push, which an open gate would follow with nobody there). With
-   a finite ``early_factor`` the fit is also taken after every whole probe period, and an answer of
-   ``early_factor`` times the threshold ends the probe there: by default (1.0) a hand that answers
-   within the first period (0.34 s) is accepted then, and only the rest wait for the whole window
-   (a rejection always waits for it). It was off until the hold became ``proposed``'s default
+   a finite ``early_factor`` the fit is also taken after the first whole probe period and every
+   half period after it, and an answer of ``early_factor`` times the threshold ends the probe there
+   (the probe's motion then runs to the end of its period, back home): by default (1.0) a hand
+   that answers within the first period (0.34 s) is accepted then, one whose grip still tightens
+   at 0.5 s, and only the rest wait for the whole window (a rejection always waits for it). It was off until the hold became ``proposed``'s default
    (2026-12-22): then one period let a force step and the arm's own settling answer like a firm
    hand (35-46 N s/m) on the tuning seeds; the bias guard's step rule now absorbs a step between
    two samples before the probe sees it. Otherwise (or
@@ -354,6 +355,9 @@ class ProbeGate(WrappedDetector):
         self._n_period = max(2, int(round(1.0 / (self.frequency * dt))))
         self._omega = 2.0 * math.pi / (self._n_period * dt)
         self._n_window = self._n_period * max(1, int(round(self.window * self.frequency)))
+        # early fits every half period from the first whole one on: a hand whose answer needs more
+        # than one period (its grip still tightening) waits a sixth of a second, not a third
+        self._n_early = max(1, self._n_period // 2)
         #: below this velocity phasor (m/s, a tenth of the probe's RMS speed) the robot did not move
         self._min_speed = 0.1 * self.amplitude / math.sqrt(2.0)
         self.reset()
@@ -567,9 +571,9 @@ class ProbeGate(WrappedDetector):
                 self._aim()
         elif self.state == _PROBING:
             early = None
-            if (self._early and self._k >= self._n_period and self._k % self._n_period == 0
+            if (self._early and self._k >= self._n_period and self._k % self._n_early == 0
                     and self._k < self._n_window):
-                early = self._verdict()  # a clear answer after whole periods ends the probe early
+                early = self._verdict()  # a clear answer from the first period on ends the probe early
                 if early is None or early < self.early_factor * self.threshold:
                     early = None
             if self._k < self._n_window and early is None:
@@ -589,6 +593,7 @@ class ProbeGate(WrappedDetector):
                 self.state = _ACCEPTED if hand else _REJECTED
                 self._assisted = hand and self._steady
                 self._since = 0.0
+                self._go_home(retrace=False)  # an early verdict between whole periods: run to its end
                 self._probe = [0.0, 0.0, 0.0]
         state = self.state
         target = 0.0 if (state == _REJECTED and self.veto) or (state == _PROBING and self.hold) else 1.0
