@@ -487,9 +487,10 @@ def test_bad_settle_or_fade_is_refused(kw, needle):
     assert needle in str(exc.value)
 
 
-def test_a_grip_that_tightens_is_accepted_at_a_half_period_and_the_probe_still_comes_home():
+def test_a_grip_that_tightens_is_accepted_before_the_next_whole_period_and_the_probe_still_comes_home():
     # a 3 N touch whose answering part grows over 0.4 s: 5.6 N s/m after one period, 10.5 half a
-    # period later; the probe's motion then runs to the end of its period
+    # period later; accepted on the tick its answer suffices, the probe's motion then runs to the
+    # end of its period
     hand = _hand(max_force=30.0, gain=20.0)
 
     def grip(t, v):
@@ -502,8 +503,21 @@ def test_a_grip_that_tightens_is_accepted_at_a_half_period_and_the_probe_still_c
     assert det.state == "accepted" and len(det.answers) == 1
     assert np.abs(x[-1]).max() < 1e-12 and np.abs(x).max() <= 3.3e-3          # home, 3.2 mm at most
     whole = ProbeGate(_tank(), **_HOLDING)
-    whole._n_early = whole._n_period                                           # early fits at whole periods only
+    whole._n_early = whole._n_period                      # early fits at whole periods only
     _, _, _, whole = _run(grip, seconds=3.0, det=whole)
     assert whole.state == "accepted" and len(whole.answers) == 1
-    half = 0.5 * det._n_period * DT                                            # 21 ticks
-    assert whole.answers[0][0] - det.answers[0][0] == pytest.approx(half, abs=1e-9)   # half a period sooner
+    sooner = whole.answers[0][0] - det.answers[0][0]
+    assert 0.0 < sooner < whole._n_period * DT - 1e-9                       # before the next whole period
+
+
+def test_a_held_back_hand_is_handed_the_tank_gradually_with_open_time():
+    # the tank fills while the probe holds h at 0; at the verdict a 20 ms gate would hand the
+    # person the whole tank within a few ticks (the robot lurches); open_time spreads it over 0.1 s
+    hand = _hand(max_force=15.0)
+    h, _, _, det = _run(hand, seconds=2.0, open_time=0.1, **_HOLDING)
+    h_fast, _, _, fast = _run(hand, seconds=2.0, **_HOLDING)
+    k = int(round(det.answers[0][0] / DT))
+    assert det.answers == fast.answers and det.state == fast.state == "accepted"
+    assert det.tank_h > 0.5                                                  # the tank filled in the hold
+    assert h_fast[k + 3] > 0.7 and h[k + 3] < 0.4                            # 24 ms after the verdict
+    assert np.all(np.diff(h[k:k + 40]) >= -1e-12) and h[k + 40] > 0.9        # rising, open within 0.32 s

@@ -462,7 +462,8 @@ class ControllerConfig:
             return None
         p = self.probes
         return {"assist_time": ASSIST_TIME if self.assists else None, "hold": p, "veto": p,
-                "max_probe_force": ASSIST_MAX_FORCE, "settle": SETTLE_TIME if p else None}
+                "max_probe_force": ASSIST_MAX_FORCE, "settle": SETTLE_TIME if p else None,
+                "open_time": ASSIST_TIME if p and self.assists else None}
 
     @property
     def probes(self) -> bool:
@@ -496,8 +497,8 @@ def controller_config(name: str, adaptation_gain: float | None = None) -> Contro
         common["adaptation_gain"] = PROPOSED_GAIN if adaptation_gain is None else float(adaptation_gain)
         return ControllerConfig(kind="detector", detector=LEARNED_TANK if learned else DETECTOR,
                                 admittance=ADMITTANCE, max_speed=0.5, spike_filter=True, bias_estimate=True,
-                                task_fit=True, commit="offer", fit_switch=True, assist=not learned, probe=not learned,
-                                adaptation_law="matching",
+                                task_fit=True, commit="offer", fit_switch=True, assist=not learned,
+                                probe=not learned, adaptation_law="matching",
                                 limits=CommandLimits(max_speed=0.5, max_acceleration=2.0), **common)
     if name == "paper":
         return ControllerConfig(kind="detector", detector=DETECTOR, admittance=ADMITTANCE, **common)

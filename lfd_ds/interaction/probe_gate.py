@@ -37,11 +37,12 @@ the closed loop:
 3. **Verdict.** ``b >= threshold`` with this tick's force still above ``onset_force``: a hand; the gate opens
    and stays open for this contact (a hand that let go during the probe is rejected: the tank
    still holds its push, which an open gate would follow with nobody there). With
-   a finite ``early_factor`` the fit is also taken after the first whole probe period and every
-   half period after it, and an answer of ``early_factor`` times the threshold ends the probe there
-   (the probe's motion then runs to the end of its period, back home): by default (1.0) a hand
-   that answers within the first period (0.34 s) is accepted then, one whose grip still tightens
-   at 0.5 s, and only the rest wait for the whole window (a rejection always waits for it). It was off until the hold became ``proposed``'s default
+   a finite ``early_factor`` the fit is also taken on every tick from the first whole probe period
+   on, and an answer of ``early_factor`` times the threshold ends the probe there (the probe's
+   motion then runs to the end of its period, back home): by default (1.0) a hand that answers
+   within the first period (0.34 s) is accepted then, one whose grip still tightens on the tick
+   its answer suffices, and only the rest wait for the whole window (a rejection always waits for
+   it). It was off until the hold became ``proposed``'s default
    (2026-12-22): then one period let a force step and the arm's own settling answer like a firm
    hand (35-46 N s/m) on the tuning seeds; the bias guard's step rule now absorbs a step between
    two samples before the probe sees it. Otherwise (or
@@ -196,6 +197,12 @@ class ProbeGate(WrappedDetector):
         Quiet time that ends a contact (s); time after a rejection before the next probe (s).
     gate_time : float
         Time constant of the gate (s).
+    open_time : float or None
+        Time constant of the gate's opening (s; None: ``gate_time``). With ``hold`` the tank fills
+        while the probe holds h at 0, and a fast opening hands the held-back person a full tank
+        at once: the robot lurches forward, and the person's own take-over of the guidance
+        (the simulated person's test) then restarts on a tenth of a newton. ``proposed`` opens
+        with the assist's time constant (0.1 s).
     smoothing : float
         Time constant of the force's low-pass filter (s).
     rearm_h : float
@@ -270,6 +277,7 @@ class ProbeGate(WrappedDetector):
                  hold: bool = True, noise_onset: float | None = PROBE_GATE["noise_onset"],
                  noise_off: float | None = PROBE_GATE["noise_off"],
                  noise_time: float = PROBE_GATE["noise_time"], assist_time: float | None = None,
+                 open_time: float | None = None,
                  max_probe_force: float | None = None, veto: bool = True, settle: float | None = None,
                  fade: float = 0.5):
         if int(detector.dim) != 3:
@@ -297,6 +305,11 @@ class ProbeGate(WrappedDetector):
         self.onset_force, self.off_force = float(onset_force), float(off_force)
         self.threshold, self.rearm, self.retry = float(threshold), float(rearm), float(retry)
         self.gate_time, self.smoothing, self.hold = float(gate_time), float(smoothing), bool(hold)
+        if open_time is not None and not (_is_number(open_time) and math.isfinite(open_time)
+                                          and open_time > 0):
+            raise ConfigError(f"ProbeGate: open_time: expected a positive time (s) or None (gate_time), "
+                              f"found {open_time!r}")
+        self.open_time = self.gate_time if open_time is None else float(open_time)
         if not (_is_number(rearm_h) and 0.0 <= rearm_h < 1.0):
             raise ConfigError(f"ProbeGate: rearm_h: expected a ratio in [0, 1), found {rearm_h!r}")
         self.rearm_h = float(rearm_h)
@@ -349,15 +362,16 @@ class ProbeGate(WrappedDetector):
         # a passes sqrt(a / (2 - a)) of white noise
         self._lp_noise_gain = math.sqrt(self._a_lp / (2.0 - self._a_lp))
         self._a_g = -math.expm1(-dt / self.gate_time)
+        self._a_up = -math.expm1(-dt / self.open_time)
         # A period of whole ticks, and the window of whole periods: the commanded velocity
         # A sin(omega j dt), j = 1..n, then sums to zero displacement exactly, also when an early
         # verdict ends it (3 Hz becomes 2.98 Hz at 125 Hz).
         self._n_period = max(2, int(round(1.0 / (self.frequency * dt))))
         self._omega = 2.0 * math.pi / (self._n_period * dt)
         self._n_window = self._n_period * max(1, int(round(self.window * self.frequency)))
-        # early fits every half period from the first whole one on: a hand whose answer needs more
-        # than one period (its grip still tightening) waits a sixth of a second, not a third
-        self._n_early = max(1, self._n_period // 2)
+        # early fits on every tick from the first whole period on: a hand whose answer needs more
+        # than one period (its grip still tightening) is accepted on the tick its answer suffices
+        self._n_early = 1
         #: below this velocity phasor (m/s, a tenth of the probe's RMS speed) the robot did not move
         self._min_speed = 0.1 * self.amplitude / math.sqrt(2.0)
         self.reset()
@@ -599,7 +613,7 @@ class ProbeGate(WrappedDetector):
         target = 0.0 if (state == _REJECTED and self.veto) or (state == _PROBING and self.hold) else 1.0
         g = self.g
         if g != target:  # (g == target: the lag's step is zero, g stays as it is)
-            g = g + self._a_g * (target - g)
+            g = g + (self._a_up if target > g else self._a_g) * (target - g)
             g = self.g = 0.0 if g < 0.0 else (1.0 if g > 1.0 else g)
         hg = h * g
         if self._a_assist:
