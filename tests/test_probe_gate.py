@@ -306,7 +306,7 @@ def test_the_scenario_key_reaches_the_detector_controllers_on_force_scenarios_on
     cfg = controller_config("proposed")
     gate = make_detector(cfg, DT)
     assert cfg.probe and isinstance(gate, ProbeGate) and gate.hold and gate.veto and gate.assist_time == 0.1
-    assert gate.max_probe_force == 18.0 and gate.settle == 0.15 and gate.early_factor == 1.0
+    assert gate.max_probe_force == 18.0 and gate.settle == 0.15 and gate.early_factor == 1.5
     assert cfg.as_dict()["probe"] == {**PROBE_GATE, **cfg.probe_gate_args}
     off = apply_control(cfg, ControlSpec.from_dict({"probe": False}))
     plain = make_detector(off, DT)                                   # the assist alone: no hold, no veto

@@ -131,7 +131,7 @@ __all__ = ["ProbeGate", "probe_axis", "lock_in_answer", "PROBE_GATE"]
 #: seeds 0-4 (docs/probing.md).
 PROBE_GATE = {"amplitude": 0.03, "frequency": 3.0, "window": 0.5, "onset_force": 1.5, "off_force": 0.75,
               "threshold": 10.0, "rearm": 0.6, "retry": 1.5, "gate_time": 0.02, "smoothing": 0.05,
-              "rearm_h": 0.1, "early_factor": 1.0, "max_probes": 2, "noise_onset": 4.5, "noise_off": 3.0,
+              "rearm_h": 0.1, "early_factor": 1.5, "max_probes": 2, "noise_onset": 4.5, "noise_off": 3.0,
               "noise_time": 1.0}
 
 #: E|x - y| / sigma for two independent normal samples of deviation sigma: 2 / sqrt(pi)
@@ -384,6 +384,7 @@ class ProbeGate(WrappedDetector):
         self.g = 1.0
         self.assist = 0.0
         self._steady = self._assisted = False
+        self._gone = False  # the accepted hand has let go (the gate opens no further)
         self._strong = False  # this contact's force exceeded max_probe_force: no probe until it ends
         self._wait = 0  # ticks a strong onset's probe still waits (settle)
         self._waited = False  # this probe began with a strong onset: the fade test runs in its first period
@@ -606,15 +607,20 @@ class ProbeGate(WrappedDetector):
                 hand = b is not None and b >= self.threshold and now >= self.onset_force
                 self.state = _ACCEPTED if hand else _REJECTED
                 self._assisted = hand and self._steady
+                self._gone = False
                 self._since = 0.0
                 self._go_home(retrace=False)  # an early verdict between whole periods: run to its end
                 self._probe = [0.0, 0.0, 0.0]
         state = self.state
         target = 0.0 if (state == _REJECTED and self.veto) or (state == _PROBING and self.hold) else 1.0
         g = self.g
+        gone = state == _ACCEPTED and (self._gone or mag < self._off)
+        if gone and target > g:
+            target = g  # let go: the gate opens no further (h_eff never rises with nobody there)
         if g != target:  # (g == target: the lag's step is zero, g stays as it is)
             g = g + (self._a_up if target > g else self._a_g) * (target - g)
             g = self.g = 0.0 if g < 0.0 else (1.0 if g > 1.0 else g)
+        self._gone = gone
         hg = h * g
         if self._a_assist:
             if state == _ACCEPTED:
