@@ -302,32 +302,30 @@ def test_bad_settings_are_refused_with_what_was_expected(kw, needle):
 
 
 def test_the_scenario_key_reaches_the_detector_controllers_on_force_scenarios_only():
-    # proposed holds and vetoes by default (with its assist); the key turns that off and on
-    cfg = controller_config("proposed")
-    gate = make_detector(cfg, DT)
-    assert cfg.probe and isinstance(gate, ProbeGate) and gate.hold and gate.veto and gate.assist_time == 0.1
-    assert gate.max_probe_force == 18.0 and gate.settle == 0.15 and gate.early_factor == 1.5
-    assert cfg.as_dict()["probe"] == {**PROBE_GATE, **cfg.probe_gate_args}
-    off = apply_control(cfg, ControlSpec.from_dict({"probe": False}))
-    plain = make_detector(off, DT)                                   # the assist alone: no hold, no veto
-    assert isinstance(plain, ProbeGate) and not plain.hold and not plain.veto and plain.settle is None
-    assert "probe" not in off.as_dict() and off.as_dict()["assist"]["veto"] is False
-    assert "no probe" in off.description
-    none = apply_control(off, ControlSpec.from_dict({"assist": False}))
-    assert not isinstance(make_detector(none, DT), ProbeGate) and "assist" not in none.as_dict()
     on = ControlSpec.from_dict({"probe": True})
-    learned = apply_control(controller_config("proposed-learned"), on)
-    assert not isinstance(make_detector(controller_config("proposed-learned"), DT), ProbeGate)
-    assert learned.probe and make_detector(learned, DT).hold and "probes every contact" in learned.description
+    cfg = apply_control(controller_config("proposed"), on)
+    gate = make_detector(cfg, DT)
+    assert cfg.probe and isinstance(gate, ProbeGate) and "probes every contact" in cfg.description
+    assert cfg.as_dict()["probe"] == {**PROBE_GATE, **cfg.probe_gate_args}
+    assert "probe" not in controller_config("proposed").as_dict()             # earlier rows print as before
+    assert gate.hold and gate.veto and gate.assist_time == 0.1 and gate.open_time == 0.1   # keeps its assist
+    assert gate.max_probe_force == 18.0 and gate.settle == 0.15                # strong onsets wait
+    # proposed probes for its assist only: no hold, no veto, strong contacts not probed
+    plain = make_detector(controller_config("proposed"), DT)
+    assert isinstance(plain, ProbeGate) and not plain.hold and not plain.veto and plain.assist_time == 0.1
+    assert plain.settle is None and plain.open_time == plain.gate_time
+    assert controller_config("proposed").as_dict()["assist"]["veto"] is False
+    off = apply_control(controller_config("proposed"), ControlSpec.from_dict({"assist": False}))
+    assert not isinstance(make_detector(off, DT), ProbeGate) and "assist" not in off.as_dict()
     assert not isinstance(make_detector(controller_config("paper"), DT), ProbeGate)
+    assert not isinstance(make_detector(controller_config("proposed-learned"), DT), ProbeGate)
     assert not apply_control(controller_config("admittance-low"), on).probe    # no detector to gate
     assert not apply_control(controller_config("paper"), on).probe             # the method as published
     full = ControlSpec.from_dict({"probe": True, "wrench": "full"})
     assert not apply_control(controller_config("proposed"), full).probe       # the 6-D controller does not
-    assert not apply_control(cfg, ControlSpec.from_dict({"wrench": "full"})).probe
     scaled = apply_control(cfg, ControlSpec.from_dict({"composition": "scaled"}))
-    assert scaled.probe and not scaled.probes and make_detector(scaled, DT) is not None
-    assert not isinstance(make_detector(scaled, DT), ProbeGate)               # eq. 1 keeps the tank's h
+    assert scaled.probe and not scaled.probes                                  # eq. 1 keeps the tank's h
+    assert not isinstance(make_detector(scaled, DT), ProbeGate)
     with pytest.raises(ConfigError, match="key 'probe': expected true or false, found 'yes'"):
         ControlSpec.from_dict({"probe": "yes"})
     with pytest.raises(ConfigError, match="ControllerConfig.probe"):

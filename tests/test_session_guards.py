@@ -19,9 +19,7 @@ PROPOSED = controller_config("proposed")
 #: ``proposed`` without the probe's assist: the laws' tests below were measured before it, and its
 #: 3 mm probe motion shifts their timing (with it seed 3 of "front, high" takes 2.09 s under the
 #: direction law, and the direction law for every contact no longer drives off on seed 2's shove)
-UNPROBED = PROPOSED.replace(assist=False, probe=False)
-#: ``proposed`` as it was before the probe's hold and veto: the assist alone, vetoing nothing
-ASSIST_ONLY = PROPOSED.replace(probe=False)
+UNPROBED = PROPOSED.replace(assist=False)
 #: ``proposed`` with the direction law once a guidance is detected (opt-in)
 DIRECTED = UNPROBED.replace(task_fit_params={"detected_law": "direction"})
 
@@ -191,26 +189,25 @@ def test_commands_stay_within_the_limits_whatever_happens(task_models):
 
 
 def test_the_probing_gate_rejects_a_shove_and_still_follows_a_person(task_models):
-    """A 40 N, 400 ms shove at rest: the tank alone follows it (and so does the assist, which vetoes
-    nothing); with the probe's hold and veto the force does not answer and h stays 0, while a
-    person is still detected within 1 s."""
+    """A 40 N, 400 ms shove at rest: the tank alone follows it; with the probe the force does not
+    answer and h stays 0, while a person is still detected within 1 s."""
     sc = load_scenario("scenarios/suites/default/dist-shove-400ms-rest.toml")
-    on = _run(task_models, sc).metrics
+    on = _run(task_models, sc, PROPOSED.replace(probe=True)).metrics
     assert on.false_detections == 0 and on.max_deviation_m <= 0.005, (on.false_detections, on.max_deviation_m)
-    off = _run(task_models, sc, ASSIST_ONLY).metrics
+    off = _run(task_models, sc).metrics
     assert off.false_detections >= 1
-    person = _run(task_models, load_scenario("short"), reference=False).metrics
+    person = _run(task_models, load_scenario("short"), PROPOSED.replace(probe=True), reference=False).metrics
     assert person.detection_status == ["detected"] and person.detection_latency_s[0] <= 1.0
 
 
 def test_the_probing_gate_rejects_a_slow_wobble(task_models):
     """Tuning seed 0 of a 10 N cable wobble at 0.3 Hz: the tank fills on it, so the assist alone,
-    which vetoes nothing, follows it (3 false detections); held back until the probe's verdict, it
-    is rejected and never followed."""
+    which vetoes nothing, follows it (3 false detections); held back until the probe's verdict
+    (``[control] probe``), it is rejected and never followed."""
     sc = load_scenario("scenarios/suites/default/dist-wobble-0.3Hz.toml")
-    on = _run(task_models, sc).metrics
+    on = _run(task_models, sc, PROPOSED.replace(probe=True)).metrics
     assert on.false_detections == 0 and on.max_deviation_m <= 0.005, (on.false_detections, on.max_deviation_m)
-    off = _run(task_models, sc, ASSIST_ONLY).metrics
+    off = _run(task_models, sc).metrics
     assert off.false_detections >= 1
 
 
@@ -219,12 +216,12 @@ def test_the_probing_gate_turns_an_offset_step_into_bias_not_motion(task_models)
     estimate does not learn a jump); with the probe it is rejected twice, absorbed into the
     estimate, and a person is still followed afterwards."""
     sc = load_scenario("short").replace(name="step", sensor={"step": [0.0, -5.0, 0.0], "step_time": 1.0})
-    on = _run(task_models, sc)
+    on = _run(task_models, sc, PROPOSED.replace(probe=True))
     m = on.metrics
     assert m.false_detections == 0 and m.max_deviation_m <= 0.005, (m.false_detections, m.max_deviation_m)
     assert m.detection_status == ["detected"] and m.passed, m.failed_targets
     assert on.bias[-1][1] - on.reference.bias[-1][1] == pytest.approx(-5.0, abs=0.3)
-    off = _run(task_models, sc, ASSIST_ONLY, reference=False).metrics
+    off = _run(task_models, sc, reference=False).metrics
     assert off.false_detections >= 1
 
 

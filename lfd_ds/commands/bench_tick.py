@@ -90,7 +90,7 @@ def _cases(dim: int):
     proposed = controller_config("proposed")
 
     def assisted(config=proposed):
-        # proposed's detector: the tank behind the probing gate (hold, veto, assist, settle)
+        # proposed's detector: the tank behind the probing gate (its assist; with probe, hold and veto)
         return ProbeGate(detector(), **config.probe_gate_args)
 
     attractors = [np.full(dim, a) for a in (0.0, 0.3, -0.3)]
@@ -119,8 +119,8 @@ def _cases(dim: int):
     }
     if dim == 3:
         cases["controller_step_guards_probe"] = (
-            "... with every guard and the probe's assist alone ([control] probe = false)",
-            guarded(LinearDS(A, max_speed=0.5), assisted(proposed.replace(probe=False))))
+            "... with every guard and the vetoing probing gate ([control] probe, opt-in)",
+            guarded(LinearDS(A, max_speed=0.5), assisted(proposed.replace(probe=True))))
     if dim == 3 and default_classifier_path().is_file():
         learned = LearnedDetector(GuidanceDetector(dt=dt, dim=3, **LEARNED_TANK),
                                   cached_classifier(default_classifier_path()), **LEARNED_GATE)

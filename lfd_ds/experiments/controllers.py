@@ -68,11 +68,11 @@ The guards of the proposed controller (each can be switched off in its :class:`C
   guidance by its direction");
 * ``limits``: speed 0.5 m/s, acceleration 2 m/s^2 and the tasks' workspace box on every command
   (:mod:`lfd_ds.interaction.limits`);
-* ``probe`` and ``assist``: every contact on the force is probed with a 3 cm/s sine across it
-  (at most 3.2 mm out and back) while h is held at 0; a force that answers the motion as a hand's
-  does (>= 10 N s/m) is followed at once (the assist), one that does not is never followed and,
-  rejected twice, becomes bias (:mod:`lfd_ds.interaction.probe_gate`; ``[control] probe = false``
-  keeps the assist alone, which vetoes nothing).
+* ``assist`` (and the opt-in ``probe``): every contact on the force below 18 N is probed with a
+  3 cm/s sine across it (at most 3.2 mm out and back); a force that answers the motion as a
+  hand's does (>= 10 N s/m) is followed at once; with ``probe`` h is held at 0 until the verdict
+  and a force that does not answer is never followed and, rejected twice, becomes bias
+  (:mod:`lfd_ds.interaction.probe_gate`).
 
 A scenario's ``[control]`` table (:class:`~lfd_ds.experiments.scenarios.ControlSpec`) adjusts a
 configuration with :func:`apply_control`: the motion generator (``ds``: task adaptation, one
@@ -173,8 +173,7 @@ CONTROLLERS = {
     "proposed": "the paper's method (detector + admittance M 6, D 60 + task adaptation, eq. 12) with the "
                 "robustness guards: spike filter, bias estimate, task-fit gate (a task is offered 0.4 s "
                 "before it is committed to; a task that fits a detected guidance takes it over), matching "
-                "law, command limits, a probe that holds h back until the force answers it as a hand's "
-                "does and then follows that hand at once",
+                "law, command limits, a probe that follows a hand whose force answers it at once",
     "proposed-learned": "the proposed controller with the learned guidance gate on a more sensitive tank "
                         "(h_eff = h p(guidance), lfd_ds.interaction.learned_detector); the same task-fit "
                         "gate and offer",
@@ -284,9 +283,10 @@ class ControllerConfig:
         (:class:`~lfd_ds.interaction.probe_gate.ProbeGate` with :data:`PROBE_GATE`, holding h
         back while it probes and closing on a rejection; a contact that is strong at its onset
         waits :data:`SETTLE_TIME` first; the force controllers with the additive composition,
-        :attr:`probes`). On in ``proposed`` since 2026-12-22 (a slow wobble and a 400 ms shove fill
-        the tank before any verdict); off in the class, ``proposed-learned`` and ``paper``: a probe
-        is a small motion, at most 3.2 mm out and back, that no one asked for.
+        :attr:`probes`). Off by default: a probe is a small motion, at most 3.2 mm out and back,
+        that no one asked for, people wait 0.67 s for its verdict, and with an early verdict the
+        arm's own settling answered like a hand (docs/guards.md, "Holding back until the force
+        answers: measured, not shipped").
     assist : bool
         Probe every contact on the force, and follow a hand whose force answers at once (the
         probing gate's assist, :data:`ASSIST_TIME`). With ``probe`` off it vetoes nothing: the
@@ -498,7 +498,7 @@ def controller_config(name: str, adaptation_gain: float | None = None) -> Contro
         return ControllerConfig(kind="detector", detector=LEARNED_TANK if learned else DETECTOR,
                                 admittance=ADMITTANCE, max_speed=0.5, spike_filter=True, bias_estimate=True,
                                 task_fit=True, commit="offer", fit_switch=True, assist=not learned,
-                                probe=not learned, adaptation_law="matching",
+                                adaptation_law="matching",
                                 limits=CommandLimits(max_speed=0.5, max_acceleration=2.0), **common)
     if name == "paper":
         return ControllerConfig(kind="detector", detector=DETECTOR, admittance=ADMITTANCE, **common)

@@ -39,13 +39,12 @@ the closed loop:
    still holds its push, which an open gate would follow with nobody there). With
    a finite ``early_factor`` the fit is also taken on every tick from the first whole probe period
    on, and an answer of ``early_factor`` times the threshold ends the probe there (the probe's
-   motion then runs to the end of its period, back home): by default (1.0) a hand that answers
-   within the first period (0.34 s) is accepted then, one whose grip still tightens on the tick
-   its answer suffices, and only the rest wait for the whole window (a rejection always waits for
-   it). It was off until the hold became ``proposed``'s default
-   (2026-12-22): then one period let a force step and the arm's own settling answer like a firm
-   hand (35-46 N s/m) on the tuning seeds; the bias guard's step rule now absorbs a step between
-   two samples before the probe sees it. Otherwise (or
+   motion then runs to the end of its period, back home; a rejection always waits for the whole
+   window). It is off by default (None). Over one period the arm's own settling as it stops
+   (+-5 N at about 12 Hz) answers like a firm hand: 35-46 N s/m on the tuning seeds of an earlier
+   version, and on 2026-12-22 43 N s/m at 1.5 times the threshold, on tick 42, in a session whose
+   5 N offset step, so accepted, was then followed for 10 s with nobody there
+   (docs/guards.md, "Holding back until the force answers: measured, not shipped"). Otherwise (or
    when the robot could not move: no velocity at the probe's frequency) the contact is rejected:
    the gate stays closed and the probe is repeated after ``retry`` s while the force lasts (a hand
    that was misjudged gets another chance), up to ``max_probes`` probes per contact. A contact
@@ -60,7 +59,8 @@ the closed loop:
    would make the robot compliant with nobody there); the next onset probes again.
 
 4. **Strong onsets** (``settle``, with ``max_probe_force``). A contact whose force is above
-   ``max_probe_force`` (18 N in ``proposed``) at its onset is a knock, a shove, or a strong hand.
+   ``max_probe_force`` (18 N with ``[control] probe``) at its onset is a knock, a shove, or a
+   strong hand.
    Its probe waits ``settle`` s (0.15) before it moves; a force that fades below ``fade`` (half)
    of its peak meanwhile or in the probe's first period is rejected without a verdict (home the
    shorter way; no try counted). A 15 ms knock and a 100 ms shove thus move the tool by nothing
@@ -68,17 +68,18 @@ the closed loop:
    and a strong hand is probed 0.15 s later. A hand's onset is a rising force of a few N: it
    never waits. Without ``settle`` such contacts are not probed at all (the assist alone).
 
-5. **Assist** (``assist_time``; ``proposed``'s default, with ``hold`` and ``veto``). A hand
+5. **Assist** (``assist_time``; ``proposed``'s default, with ``veto=False, hold=False``). A hand
    that answered, and whose push held its direction through the probe (its smoothed force along
    the onset's direction never below the release force: a random force answers by chance, but
    turns), is followed at once: ``h_eff = max(h g, a)``, with ``a`` rising to 1 with time
    constant ``assist_time`` until the smoothed force first falls below the release force (the
    let-go; sensor noise after it must not bring the assist back), then falling to 0. Without the
-   veto (``[control] probe = false``) a rejection closes nothing and absorbs nothing, so
-   ``h_eff >= h`` at every tick: the probe can only make a hand's detection sooner (a weak or
-   hesitant hand's tank takes 1-2 s; the verdict comes 0.34-0.67 s after the onset). With the
-   hold and the veto (the default) ``h_eff`` is 0 until the verdict: a slow wobble and a 400 ms
-   shove fill the tank before any verdict, and the hold keeps them out.
+   veto a rejection closes nothing and absorbs nothing, so ``h_eff >= h`` at every tick: the
+   probe can only make a hand's detection sooner (a weak or hesitant hand's tank takes 1-2 s; the
+   verdict comes 0.67 s after the onset). With the hold and the veto (``[control] probe = true``)
+   ``h_eff`` is 0 until the verdict: a slow wobble and a 400 ms shove fill the tank before any
+   verdict, and the hold keeps them out; once an accepted hand has let go the gate opens no
+   further.
 
 The gate ``g`` (target 1 when idle or confirmed, 0 while probing (``hold=True``) or rejected)
 follows its target through a first-order lag with time constant ``gate_time``, and the detector's
@@ -131,7 +132,7 @@ __all__ = ["ProbeGate", "probe_axis", "lock_in_answer", "PROBE_GATE"]
 #: seeds 0-4 (docs/probing.md).
 PROBE_GATE = {"amplitude": 0.03, "frequency": 3.0, "window": 0.5, "onset_force": 1.5, "off_force": 0.75,
               "threshold": 10.0, "rearm": 0.6, "retry": 1.5, "gate_time": 0.02, "smoothing": 0.05,
-              "rearm_h": 0.1, "early_factor": 1.5, "max_probes": 2, "noise_onset": 4.5, "noise_off": 3.0,
+              "rearm_h": 0.1, "early_factor": None, "max_probes": 2, "noise_onset": 4.5, "noise_off": 3.0,
               "noise_time": 1.0}
 
 #: E|x - y| / sigma for two independent normal samples of deviation sigma: 2 / sqrt(pi)
@@ -178,8 +179,8 @@ def lock_in_answer(R: np.ndarray, bf: np.ndarray, bv: np.ndarray, min_speed: flo
 
 class ProbeGate(WrappedDetector):
     """``h_eff = h * g``: a detector whose contacts are let through only when the force answers a probe
-    (with ``assist_time``: ``h_eff = max(h g, a)``, a hand that answers is followed at once;
-    ``proposed``'s default holds h at 0 until the verdict and vetoes a rejection).
+    (with ``assist_time`` and ``veto=False``, ``proposed``'s default: ``h_eff = max(h, a)``, a hand that
+    answers is followed at once and nothing is vetoed).
 
     Parameters
     ----------
