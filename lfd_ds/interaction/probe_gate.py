@@ -531,9 +531,8 @@ class ProbeGate(WrappedDetector):
         self._quiet = self._quiet + dt if mag < self._off else 0.0
         self._since += dt
         strong = f0 * f0 + f1 * f1 + f2 * f2 > self.max_probe_force * self.max_probe_force
-        if self.settle is not None:
-            pass  # strong contacts are probed after a wait (settle), never refused
-        elif strong:
+        waits = strong and self.settle is not None  # with settle a strong onset waits, never refused
+        if strong and not waits:
             self._strong = True
         elif self._strong and self._quiet >= self.rearm:
             self._strong = False  # the strong contact is over
@@ -577,10 +576,10 @@ class ProbeGate(WrappedDetector):
             else:  # the period is over: exactly still
                 self._probe = [0.0, 0.0, 0.0]
         elif state == _IDLE and mag > self._onset and not self._strong:
-            self._start_probe(strong and self.settle is not None)
+            self._start_probe(waits)
         elif (state == _REJECTED and self._since >= self.retry and mag > self._onset
               and not self._exhausted and not self._strong):
-            self._start_probe(strong and self.settle is not None)
+            self._start_probe(waits)
         if self.state == _PROBING and self._wait:
             self._wait -= 1  # a strong onset waits still (settle); the push's direction is taken after
             if not self._wait:
